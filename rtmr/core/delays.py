@@ -1,0 +1,87 @@
+"""Planning delay distributions δ ~ D (paper, Section 4).
+
+Every distribution is one representation: a categorical over integer delays. A fixed delay is a
+categorical with one value, so changing a fixed δ (the curriculum's 2 → 10 → 20) keeps every
+array shape and never recompiles; a uniform range is a categorical with equal weights.
+
+δ is drawn once per request. The observation's normalised wait w/δ divides by the δ drawn for the
+request in progress, so it reads 1 on the first observation after any request and falls by 1/δ
+per step whatever δ was drawn (``docs/realtime.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from rtmr.core.interface import ConfigError, require
+
+
+@struct.dataclass
+class DelayDistribution:
+    """A categorical distribution over planning delays (in environment steps)."""
+
+    values: jax.Array  # [M] int32, each >= 1
+    probs: jax.Array  # [M] float32, non-negative, sums to 1
+
+    def sample(self, key: jax.Array) -> jax.Array:
+        """Draw one delay. Returns [] int32."""
+        index = jax.random.categorical(key, jnp.log(self.probs))
+        return self.values[index]
+
+    @property
+    def max(self) -> int:
+        """The largest delay this distribution can draw (needs concrete values)."""
+        return int(np.max(np.asarray(self.values)))
+
+    def describe(self) -> str:
+        values = np.asarray(self.values)
+        probs = np.asarray(self.probs)
+        if values.size == 1:
+            return f"fixed({int(values[0])})"
+        return "categorical(" + ", ".join(f"{v}:{p:.3g}" for v, p in zip(values, probs)) + ")"
+
+
+def fixed(delay: int) -> DelayDistribution:
+    """δ = ``delay`` on every request."""
+    _check_delays([delay], "delay")
+    return DelayDistribution(values=jnp.array([delay], jnp.int32), probs=jnp.ones((1,), jnp.float32))
+
+
+def uniform(low: int, high: int) -> DelayDistribution:
+    """δ uniform over the integers ``low .. high`` inclusive."""
+    _check_delays([low], "delay low")
+    require(high >= low, "delay high", high, f"an integer >= delay low ({low})")
+    values = np.arange(low, high + 1)
+    return categorical(values.tolist(), [1.0 / values.size] * values.size)
+
+
+def categorical(values: Sequence[int], probs: Sequence[float]) -> DelayDistribution:
+    """δ = ``values[i]`` with probability ``probs[i]``."""
+    values = list(values)
+    probs = list(probs)
+    if len(values) == 0:
+        raise ConfigError("delay values=[] is not allowed: a delay distribution needs at least one value")
+    require(len(values) == len(probs), "delay probs", probs, f"a list of {len(values)} weights, one per value")
+    _check_delays(values, "delay values")
+    p = np.asarray(probs, dtype=np.float64)
+    require(bool(np.all(p >= 0)) and p.sum() > 0, "delay probs", probs, "non-negative weights with a positive sum")
+    p = p / p.sum()
+    return DelayDistribution(values=jnp.asarray(values, jnp.int32), probs=jnp.asarray(p, jnp.float32))
+
+
+def as_distribution(delay: int | DelayDistribution) -> DelayDistribution:
+    """Accept a plain integer delay or a distribution."""
+    if isinstance(delay, DelayDistribution):
+        return delay
+    return fixed(delay)
+
+
+def _check_delays(values: Sequence[int], field: str) -> None:
+    for v in values:
+        ok = isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1
+        require(ok, field, v, "an integer number of steps >= 1")

@@ -1,0 +1,170 @@
+"""The planner f: plans, and a grid shortest-path search in JAX.
+
+A plan p is a fixed-capacity array of waypoints plus a valid count; ``count == 0`` is the empty
+plan p = ∅ that every episode starts with. A plan that could not reach the goal (the goal was
+walled in at request time) ends at the reachable cell nearest the goal and says so in ``partial``.
+
+``grid_shortest_path`` is a breadth-first search over a 4-connected occupancy grid, written as a
+wavefront (one whole-grid dilation per BFS layer) so that it is jit- and vmap-safe and vectorises
+well. It stops as soon as the goal is reached. The path is traced back from the target along
+strictly decreasing BFS distance, so it is a shortest path. Paths longer than the capacity are
+downsampled evenly, keeping both ends (``docs/realtime.md``).
+
+Grid conventions: ``free[y, x]``, cells addressed as (x, y) pairs, y grows downwards.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from rtmr.core.interface import require
+
+# Neighbour offsets (dx, dy), in the order the back-trace prefers them.
+_NEIGHBOURS = ((1, 0), (-1, 0), (0, 1), (0, -1))
+
+
+@struct.dataclass
+class Plan:
+    """A plan p_t: waypoints from the agent towards the goal."""
+
+    waypoints: jax.Array  # [K, 2] float32, (x, y) world units; rows >= count are padding
+    count: jax.Array  # [] int32, number of valid waypoints; 0 is the empty plan p = ∅
+    partial: jax.Array  # [] bool, the goal was unreachable and the path stops short of it
+
+    @property
+    def capacity(self) -> int:
+        return self.waypoints.shape[-2]
+
+    @property
+    def is_empty(self) -> jax.Array:
+        return self.count == 0
+
+
+def empty_plan(capacity: int) -> Plan:
+    """The empty plan p = ∅ with room for ``capacity`` waypoints."""
+    check_capacity(capacity)
+    return Plan(
+        waypoints=jnp.zeros((capacity, 2), jnp.float32),
+        count=jnp.zeros((), jnp.int32),
+        partial=jnp.zeros((), bool),
+    )
+
+
+def check_capacity(capacity: int) -> None:
+    require(
+        isinstance(capacity, int) and capacity >= 2,
+        "plan_capacity",
+        capacity,
+        "an integer >= 2 (a plan holds at least its start and its end)",
+    )
+
+
+@struct.dataclass
+class GridPath:
+    """The result of ``grid_shortest_path``."""
+
+    cells: jax.Array  # [K, 2] int32 (x, y) cells from start to target; rows >= count are padding
+    count: jax.Array  # [] int32 valid rows
+    length: jax.Array  # [] int32 moves from start to target (before any downsampling)
+    reached: jax.Array  # [] bool, the target is the goal itself
+
+
+def _dilate(mask: jax.Array) -> jax.Array:
+    """4-neighbour dilation of a [H, W] bool mask (cells do not wrap around the edges)."""
+    padded = jnp.pad(mask, 1)
+    return (
+        padded[1:-1, :-2] | padded[1:-1, 2:] | padded[:-2, 1:-1] | padded[2:, 1:-1] | mask
+    )
+
+
+def bfs_distances(free: jax.Array, start: jax.Array, goal: jax.Array | None = None) -> jax.Array:
+    """BFS distances (in moves) from ``start`` over free cells.
+
+    Args:
+        free: [H, W] bool, passable cells. The start cell counts as free whatever it says.
+        start: [2] int32 (x, y).
+        goal: [2] int32 (x, y) or None; the search stops once this cell has a distance.
+
+    Returns:
+        [H, W] int32 distances; unreachable cells (and, with a goal, cells beyond the goal's
+        layer) hold ``H * W``.
+    """
+    h, w = free.shape
+    unreached = h * w
+    start_mask = jnp.zeros((h, w), bool).at[start[1], start[0]].set(True)
+    free = free | start_mask
+    dist = jnp.where(start_mask, 0, unreached).astype(jnp.int32)
+
+    def not_done(carry):
+        _, frontier, _ = carry
+        going = jnp.any(frontier)
+        if goal is not None:
+            going &= carry[0][goal[1], goal[0]] == unreached
+        return going
+
+    def layer(carry):
+        dist, frontier, depth = carry
+        new = _dilate(frontier) & free & (dist == unreached)
+        return jnp.where(new, depth + 1, dist), new, depth + 1
+
+    dist, _, _ = jax.lax.while_loop(not_done, layer, (dist, start_mask, jnp.int32(0)))
+    return dist
+
+
+def grid_shortest_path(free: jax.Array, start: jax.Array, goal: jax.Array, capacity: int) -> GridPath:
+    """Shortest 4-connected path from ``start`` to ``goal`` on an occupancy grid.
+
+    If the goal cannot be reached, the path leads to the reachable cell nearest the goal
+    (Euclidean distance; ties broken by the shorter path) and ``reached`` is False.
+
+    Args:
+        free: [H, W] bool, passable cells (walls and inflated obstacles are False).
+        start: [2] int32 (x, y), the agent's cell; treated as free.
+        goal: [2] int32 (x, y), clipped into the grid.
+        capacity: K, the most waypoints returned (static, >= 2).
+
+    Returns:
+        GridPath with [K, 2] cells.
+    """
+    check_capacity(capacity)
+    h, w = free.shape
+    unreached = h * w
+    start = jnp.clip(start.astype(jnp.int32), 0, jnp.array([w - 1, h - 1]))
+    goal = jnp.clip(goal.astype(jnp.int32), 0, jnp.array([w - 1, h - 1]))
+    dist = bfs_distances(free, start, goal)
+    reached = dist[goal[1], goal[0]] < unreached
+
+    ys, xs = jnp.mgrid[0:h, 0:w]
+    d2 = (xs - goal[0]) ** 2 + (ys - goal[1]) ** 2
+    # Nearest reachable cell to the goal, ties broken by path length. int32 is enough for the
+    # grids used here: d2 < (H^2 + W^2) and the weight is H*W + 1.
+    score = jnp.where(dist < unreached, d2 * (unreached + 1) + dist, jnp.iinfo(jnp.int32).max)
+    flat = jnp.argmin(score)
+    target = jnp.where(reached, goal, jnp.stack([flat % w, flat // w]).astype(jnp.int32))
+    length = dist[target[1], target[0]]
+
+    # Keep path index i if i % stride == 0, and always the last one (see the count argument in
+    # the module docstring of docs/realtime.md: stride = ceil(L / (K - 1)) keeps <= K points).
+    stride = jnp.maximum(1, (length + capacity - 2) // (capacity - 1))
+    count = length // stride + 1 + (length % stride != 0)
+
+    def slot(i):
+        return jnp.where(i % stride == 0, i // stride, jnp.where(i == length, count - 1, capacity))
+
+    padded = jnp.pad(dist, 1, constant_values=unreached)
+    offsets = jnp.array(_NEIGHBOURS, jnp.int32)
+
+    def back(carry):
+        cells, cur, i = carry
+        cells = cells.at[slot(i)].set(cur, mode="drop")
+        nbrs = cur[None, :] + offsets  # [4, 2]
+        nd = padded[nbrs[:, 1] + 1, nbrs[:, 0] + 1]
+        nxt = nbrs[jnp.argmax(nd == i - 1)]
+        return cells, nxt, i - 1
+
+    cells0 = jnp.zeros((capacity, 2), jnp.int32)
+    cells, cur, _ = jax.lax.while_loop(lambda c: c[2] > 0, back, (cells0, target, length))
+    cells = cells.at[0].set(cur)  # index 0 is the start
+    return GridPath(cells=cells, count=count.astype(jnp.int32), length=length, reached=reached)
