@@ -81,6 +81,8 @@ class RealTimeState:
     wait: jax.Array  # [] int32, w_t
     delay: jax.Array  # [] int32, δ drawn for the latest request (1 before any); normalises w
     request_state: Any  # s^e at the latest request: the planner's input at delivery
+    t: jax.Array  # [] int32, steps taken this episode
+    plan_age: jax.Array  # [] int32, steps since the current plan was delivered (since reset if none)
     plans_requested: jax.Array  # [] int32, requests this episode
     plans_delivered: jax.Array  # [] int32, plans delivered this episode
     plans_discarded: jax.Array  # [] int32, requests that discarded a computation in progress
@@ -149,6 +151,8 @@ class RealTimeEnv(Environment):
             wait=zero,
             delay=jnp.ones((), jnp.int32),
             request_state=env_state,
+            t=zero,
+            plan_age=zero,
             plans_requested=zero,
             plans_delivered=zero,
             plans_discarded=zero,
@@ -172,6 +176,8 @@ class RealTimeEnv(Environment):
             wait=wait.astype(jnp.int32),
             delay=jnp.where(request, drawn, state.delay).astype(jnp.int32),
             request_state=request_state,
+            t=state.t + 1,
+            plan_age=jnp.where(deliver, 0, state.plan_age + 1).astype(jnp.int32),
             plans_requested=state.plans_requested + request,
             plans_delivered=state.plans_delivered + deliver,
             plans_discarded=state.plans_discarded + (request & busy),

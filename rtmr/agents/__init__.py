@@ -1,0 +1,1 @@
+"""Scripted policies: random, plan follower, obstacle avoider."""

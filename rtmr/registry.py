@@ -1,0 +1,71 @@
+"""``rtmr.make(name, **overrides)``: an environment wrapped for real-time planning, and its params.
+
+Each registered name maps to an environment class. Overrides are routed by name to where they
+belong: the wrapper's params (``delay``, ``plan_cost``), the wrapper itself (``plan_chunk``), the
+environment's constructor (static, shape-defining settings) or its ``default_params`` (tunable,
+traced settings). An unknown name or override is refused with the list of what is allowed.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from typing import Any
+
+from rtmr.core.interface import ConfigError
+from rtmr.core.realtime import RealTimeEnv, RealTimeParams, make_params
+
+_REGISTRY: dict[str, Callable[[], type]] = {}
+_WRAPPER_PARAMS = ("delay", "plan_cost")
+_WRAPPER_STATIC = ("plan_chunk",)
+
+
+def register(name: str, loader: Callable[[], type]) -> None:
+    """Register ``name`` for the environment class that ``loader()`` returns (imported lazily)."""
+    _REGISTRY[name] = loader
+
+
+def names() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def _keywords(fn: Callable) -> list[str]:
+    return [p for p in inspect.signature(fn).parameters if p != "self"]
+
+
+def make(name: str, **overrides: Any) -> tuple[RealTimeEnv, RealTimeParams]:
+    """Build the real-time environment ``name`` with ``overrides``; returns ``(env, params)``."""
+    key = _canonical(name)
+    cls = _REGISTRY[key]()
+    static_keys = _keywords(cls.__init__)
+    param_keys = _keywords(cls.default_params)
+    allowed = list(_WRAPPER_PARAMS) + list(_WRAPPER_STATIC) + static_keys + param_keys
+    unknown = [k for k in overrides if k not in allowed]
+    if unknown:
+        raise ConfigError(f"{key} has no setting {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
+    static = {k: v for k, v in overrides.items() if k in static_keys}
+    tunable = {k: v for k, v in overrides.items() if k in param_keys}
+    wrapper = {k: v for k, v in overrides.items() if k in _WRAPPER_STATIC}
+    env = cls(**static)
+    env_params = env.default_params(**tunable)
+    params = make_params(env_params, overrides.get("delay", 2), overrides.get("plan_cost", 0.01))
+    return RealTimeEnv(env, **wrapper), params
+
+
+def _canonical(name: str) -> str:
+    if name in _REGISTRY:
+        return name
+    lowered = {k.lower(): k for k in _REGISTRY}
+    for candidate in (name.lower(), f"{name.lower()}-v0"):
+        if candidate in lowered:
+            return lowered[candidate]
+    raise ConfigError(f"unknown environment {name!r}; registered: {', '.join(names())}")
+
+
+def _toy_maze() -> type:
+    from rtmr.envs.toy_maze import ToyMaze
+
+    return ToyMaze
+
+
+register("ToyMaze-v0", _toy_maze)
