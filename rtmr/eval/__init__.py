@@ -1,0 +1,1 @@
+"""Evaluation, statistics, tables and the reproduction pipeline."""

@@ -1,0 +1,92 @@
+"""Tables 1 and 2 in the paper's layout, as Markdown and CSV, with the paper's numbers beside ours."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+
+from rtmr.eval.paper import METHOD_LABELS, PAPER_TABLES
+from rtmr.eval.stats import Estimate, mean_ci
+
+#: (key in a per-seed evaluation summary, column title, scale, unit)
+COLUMNS = (
+    ("success_rate", "Success Rate ↑", 100.0, "%"),
+    ("collision_rate", "Collision Rate ↓", 100.0, "%"),
+    ("plans_per_episode", "Plans/Ep. ↓", 1.0, ""),
+)
+ENV_TITLES = {"warehouse": "Warehouse", "evade": "Evade"}
+
+
+def method_order(methods: Sequence[str]) -> list[str]:
+    """The paper's row order first, then any other methods alphabetically."""
+    known = [m for m in METHOD_LABELS if m in methods]
+    return known + sorted(m for m in methods if m not in METHOD_LABELS)
+
+
+def aggregate(per_seed: Sequence[Mapping[str, float]]) -> dict[str, Estimate]:
+    """Per-seed summaries -> {column key: Estimate over seeds}."""
+    return {key: mean_ci([s[key] for s in per_seed]) for key, *_ in COLUMNS}
+
+
+def _fmt(e: Estimate, scale: float, unit: str) -> str:
+    digits = 2
+    if math.isnan(e.half_width):
+        return f"{e.mean * scale:.{digits}f}{unit}"
+    return f"{e.mean * scale:.{digits}f} ± {e.half_width * scale:.{digits}f}{unit}"
+
+
+def _paper_cells(env: str, method: str) -> list[str]:
+    row = PAPER_TABLES.get(env, {}).get(method)
+    if row is None:
+        return ["–"] * len(COLUMNS)
+    units = [unit for *_, unit in COLUMNS]
+    return [f"{row[2 * i]:.2f} ± {row[2 * i + 1]:.2f}{units[i]}" for i in range(len(COLUMNS))]
+
+
+def markdown_table(env: str, results: Mapping[str, Sequence[Mapping[str, float]]], footer: str = "") -> str:
+    """One table: rows are methods, our three metrics then the paper's three.
+
+    Args:
+        env: "warehouse" or "evade" (selects the paper's numbers).
+        results: method -> per-seed summaries with the keys of ``COLUMNS``.
+        footer: text placed under the table (preset, seeds, episodes, machine).
+    """
+    titles = [title for _, title, *_ in COLUMNS]
+    header = ["Experiment", *titles, *(f"Paper: {t}" for t in titles)]
+    lines = [
+        f"### {ENV_TITLES.get(env, env)}",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|",
+    ]
+    for method in method_order(list(results)):
+        est = aggregate(results[method])
+        ours = [_fmt(est[key], scale, unit) for key, _, scale, unit in COLUMNS]
+        label = METHOD_LABELS.get(method, method)
+        lines.append("| " + " | ".join([label, *ours, *_paper_cells(env, method)]) + " |")
+    if footer:
+        lines += ["", footer]
+    return "\n".join(lines) + "\n"
+
+
+def csv_table(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> str:
+    """The same table as CSV with separate mean / half-width / n columns."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    head = ["env", "method", "seeds"]
+    for key, *_ in COLUMNS:
+        head += [f"{key}_mean", f"{key}_ci95"]
+    for key, *_ in COLUMNS:
+        head += [f"paper_{key}_mean", f"paper_{key}_ci95"]
+    writer.writerow(head)
+    for method in method_order(list(results)):
+        est = aggregate(results[method])
+        row: list[object] = [env, method, est[COLUMNS[0][0]].n]
+        for key, _, scale, _ in COLUMNS:
+            row += [f"{est[key].mean * scale:.4f}", "" if math.isnan(est[key].half_width) else f"{est[key].half_width * scale:.4f}"]
+        paper = PAPER_TABLES.get(env, {}).get(method)
+        row += [f"{v:.2f}" for v in paper] if paper else [""] * (2 * len(COLUMNS))
+        writer.writerow(row)
+    return out.getvalue()
