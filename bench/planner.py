@@ -9,7 +9,7 @@ Evade planning grid size), δ = 2 unless said:
   plan_every_step   the obvious design, for comparison: a vmapped lax.cond computes a plan for
                     every environment on every step (both branches run under vmap)
 
-Usage: python bench/planner.py [--size 80] [--batch 512] [--steps 100]
+Usage: python bench/planner.py [--size 80] [--batch 512] [--steps 100] [--steps-plan-every-step 10]
 """
 
 from __future__ import annotations
@@ -86,6 +86,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=80)
     ap.add_argument("--batch", type=int, default=512)
     ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--steps-plan-every-step", type=int, default=10, help="steps timed for the slow comparison")
     ap.add_argument("--delay", type=int, default=2)
     ap.add_argument("--density", type=float, default=0.2)
     args = ap.parse_args()
@@ -114,7 +115,9 @@ def main() -> None:
     }
     results = {}
     for name, (vec, policy) in scenarios.items():
-        results[name] = time_scenario(vec, params, policy, args.steps, args.batch)
+        steps = args.steps_plan_every_step if name == "plan_every_step" else args.steps
+        results[name] = time_scenario(vec, params, policy, steps, args.batch)
+        results[name]["steps_timed"] = steps
     base = results["no_requests"]["ms_per_step"]
     for r in results.values():
         r["relative_to_no_requests"] = r["ms_per_step"] / base
@@ -123,7 +126,6 @@ def main() -> None:
         "grid": f"{args.size}x{args.size}",
         "batch": args.batch,
         "delay": args.delay,
-        "steps_timed": args.steps,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, jax on {jax.devices()[0].platform}",
         "jax": jax.__version__,
         "results": results,

@@ -1,0 +1,54 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import rtmr
+from rtmr.agents.scripted import follow_plan_control
+from rtmr.eval.evaluate import EVAL_SEED, evaluate
+
+N = 5
+SMALL = ("#####", "#A..#", "#...#", "#..G#", "#####")
+
+
+def random_policy(keys, states, obs):
+    return jax.vmap(lambda k: jax.random.randint(k, (), 0, 2 * N))(keys)
+
+
+def plan_follower(keys, states, obs):
+    control = jax.vmap(lambda p, a: follow_plan_control(p, a))(states.plan, states.env_state.agent)
+    request = (states.plan.count == 0) & (states.wait == 0)
+    return control + N * request.astype(jnp.int32)
+
+
+def test_rates_add_up_and_plan_counts_match_a_manual_replay():
+    env, params = rtmr.make("ToyMaze-v0", layout=SMALL, delay=3, horizon=40)
+    result = evaluate(env, params, random_policy, episodes=24, batch=10)
+    s, ep = result["summary"], result["episodes"]
+    assert s["episodes"] == 24
+    assert s["success_rate"] + s["collision_rate"] + s["timeout_rate"] == 1.0
+    assert 0 < s["timeout_rate"] < 1
+    # replay episode 13 by hand with the same keys
+    i = 13
+    reset_root, step_root, act_root = jax.random.split(jax.random.key(EVAL_SEED), 3)
+    ts = env.reset(jax.random.fold_in(reset_root, i), params)
+    requests = 0
+    for t in range(40):
+        a = int(jax.random.randint(jax.random.fold_in(jax.random.fold_in(act_root, i), t), (), 0, 2 * N))
+        requests += a >= N
+        ts = env.step(jax.random.fold_in(jax.random.fold_in(step_root, i), t), ts.state, a, params)
+        if bool(ts.done):
+            break
+    assert ep["plans_requested"][i] == requests
+    assert ep["length"][i] == t + 1
+    assert ep["success"][i] == float(ts.metrics["success"])
+
+
+def test_the_same_episodes_whatever_the_batching_and_a_planner_beats_random():
+    env, params = rtmr.make("ToyMaze-v0", delay=2, horizon=60)
+    a = evaluate(env, params, plan_follower, episodes=12, batch=12)
+    b = evaluate(env, params, plan_follower, episodes=12, batch=5)
+    assert a["episodes"] == b["episodes"]
+    assert a["summary"]["success_rate"] == 1.0
+    assert a["summary"]["plans_per_episode"] == 1.0
+    r = evaluate(env, params, random_policy, episodes=12, batch=12)
+    assert r["summary"]["success_rate"] < 0.5
