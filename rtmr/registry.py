@@ -69,3 +69,19 @@ def _toy_maze() -> type:
 
 
 register("ToyMaze-v0", _toy_maze)
+
+
+def _warehouse() -> type:
+    from rtmr.envs.warehouse import Warehouse
+
+    return Warehouse
+
+
+def _evade() -> type:
+    from rtmr.envs.evade import Evade
+
+    return Evade
+
+
+register("Warehouse-v0", _warehouse)
+register("Evade-v0", _evade)

@@ -1,1 +1,1 @@
-"""Scripted policies: random, plan follower, obstacle avoider."""
+"""Scripted policies (random; request, wait and follow) and their measurement (``measure``)."""

@@ -1,0 +1,1 @@
+"""Visualisation, outside jit: frames, GIFs and the ``rtmr render`` command."""

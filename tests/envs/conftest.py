@@ -1,0 +1,20 @@
+"""Fixtures for the gridworld tests (helpers live in ``gridworld_helpers``)."""
+
+from __future__ import annotations
+
+import pytest
+
+from rtmr.envs.evade import Evade
+from rtmr.envs.warehouse import Warehouse
+
+
+@pytest.fixture(scope="module")
+def warehouse():
+    env = Warehouse()
+    return env, env.default_params()
+
+
+@pytest.fixture(scope="module")
+def evade():
+    env = Evade()
+    return env, env.default_params()

@@ -1,0 +1,175 @@
+"""Warehouse: the floor, scripted trajectories on a corridor, robot invariants over random play."""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+import pytest
+
+from rtmr.core.interface import DOWN, LEFT, RIGHT, UP
+from rtmr.core.vector import VecEnv
+from rtmr.envs.gridworld import geometry
+from rtmr.envs.warehouse import Warehouse
+from rtmr.envs.warehouse import layout as floor_lib
+from gridworld_helpers import CORRIDOR, QUIET, place, robots, scripted, stay
+
+
+def corridor_env(num_obstacles: int = 1) -> Warehouse:
+    return Warehouse(layout=CORRIDOR, stations=((6, 4), (42, 4)), num_obstacles=num_obstacles)
+
+
+def test_default_floor_is_a_regular_warehouse():
+    floor = floor_lib.default_floor()
+    assert floor.walls.shape == (80, 80)
+    # boundary walls all round, and 15 shelf blocks inside
+    assert floor.walls[0].all() and floor.walls[-1].all() and floor.walls[:, 0].all() and floor.walls[:, -1].all()
+    import scipy.ndimage
+
+    _, blocks = scipy.ndimage.label(floor.walls[1:-1, 1:-1])
+    assert blocks == 15
+    robot_free = geometry.footprint_free(geometry.unit_walls(floor.walls), geometry.box_footprint(2))
+    assert not (floor.roads & ~robot_free).any(), "lanes must never put a robot into a shelf"
+    assert len(floor.stations) == 62
+    assert floor.roads[floor.stations[:, 1], floor.stations[:, 0]].all()
+    # the lane network is connected
+    import scipy.sparse.csgraph
+
+    _, _, graph = floor_lib.road_graph(floor.roads)
+    assert scipy.sparse.csgraph.connected_components(graph)[0] == 1
+
+
+def test_agent_stops_at_walls():
+    env = corridor_env(num_obstacles=0)
+    params = env.default_params(**QUIET)
+    state = place(env.init(jax.random.key(0), params), agent=(4, 4), goal=(44, 6))
+    trs = scripted(env, params, state, [LEFT, UP, RIGHT, DOWN, DOWN, RIGHT])
+    path = [tuple(np.asarray(tr.state.agent)) for tr in trs]
+    assert path == [(4, 4), (4, 4), (6, 4), (6, 6), (6, 6), (8, 6)]
+    assert not any(bool(tr.terminated) for tr in trs)
+
+
+def test_robot_reaching_the_agent_is_a_collision():
+    env = corridor_env()
+    params = env.default_params(**QUIET)
+    state = env.init(jax.random.key(0), params)
+    state = place(state, agent=(24, 4), goal=(44, 6), obstacles=robots([(6, 4)], [1], [RIGHT]))
+    trs = scripted(env, params, state, stay(40))
+    # the robot drives right 1 unit per step and first overlaps the agent at x = 21
+    assert len(trs) == 15
+    last = trs[-1]
+    assert bool(last.terminated) and not bool(last.truncated)
+    assert np.asarray(last.state.obstacles.position).tolist() == [[21, 4]]
+    m = env.metrics(last.state)
+    assert float(m["collision"]) == 1.0 and float(m["success"]) == 0.0 and float(m["timeout"]) == 0.0
+    assert float(last.reward) == pytest.approx(-1.0)
+    assert float(m["length"]) == 15.0
+
+
+def test_touching_the_goal_is_a_success():
+    env = corridor_env(num_obstacles=0)
+    params = env.default_params(**QUIET)
+    state = place(env.init(jax.random.key(0), params), agent=(10, 4), goal=(20, 4))
+    trs = scripted(env, params, state, [RIGHT] * 10)
+    assert len(trs) == 4  # agent at 18: |20 - 18| < 4
+    m = env.metrics(trs[-1].state)
+    assert float(m["success"]) == 1.0 and float(m["collision"]) == 0.0
+    assert float(trs[-1].reward) == pytest.approx(1.0)
+    assert float(m["return"]) == pytest.approx(1.0)
+
+
+def test_goal_and_collision_on_the_same_step_is_a_collision():
+    env = corridor_env()
+    params = env.default_params(**QUIET)
+    state = env.init(jax.random.key(0), params)
+    state = place(state, agent=(10, 4), goal=(20, 4), obstacles=robots([(25, 4)], [0], [LEFT]))
+    trs = scripted(env, params, state, [RIGHT] * 10)
+    assert len(trs) == 4
+    m = env.metrics(trs[-1].state)
+    assert float(m["collision"]) == 1.0 and float(m["success"]) == 0.0
+    assert float(trs[-1].reward) == pytest.approx(-1.0)
+
+
+def test_episode_is_truncated_at_the_horizon():
+    env = corridor_env(num_obstacles=0)
+    params = env.default_params(**QUIET)
+    assert int(params.horizon) == 500
+    state = place(env.init(jax.random.key(0), params), agent=(4, 4), goal=(44, 6))
+    trs = scripted(env, params, state, stay(600))
+    assert len(trs) == 500
+    assert all(not bool(tr.truncated) for tr in trs[:-1])
+    last = trs[-1]
+    assert bool(last.truncated) and not bool(last.terminated)
+    m = env.metrics(last.state)
+    assert float(m["timeout"]) == 1.0 and float(m["success"]) == 0.0 and float(m["collision"]) == 0.0
+
+
+def test_robot_picks_a_new_station_on_arrival_and_keeps_moving():
+    env = corridor_env()
+    params = env.default_params(**QUIET)
+    state = env.init(jax.random.key(0), params)
+    state = place(state, agent=(24, 6), goal=(44, 6), obstacles=robots([(40, 4)], [1], [RIGHT]))
+    obstacles = state.obstacles
+    move = jax.jit(env.move_obstacles)
+    xs = []
+    for i in range(6):
+        obstacles = move(jax.random.key(i), obstacles, params)
+        xs.append(int(obstacles.position[0, 0]))
+    # reaches station 1 (x = 42) after 2 steps, then turns back towards station 0 at once
+    assert xs == [41, 42, 41, 40, 39, 38]
+    assert int(obstacles.destination[0]) == 0
+
+
+def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
+    env, params = warehouse
+    move = jax.jit(jax.vmap(env.move_obstacles, in_axes=(0, 0, None)))
+    init = jax.jit(jax.vmap(env.init, in_axes=(0, None)))
+    b = 16
+    obstacles = init(jax.random.split(jax.random.key(1), b), params).obstacles
+    roads = env.floor.roads
+    robot_free = geometry.footprint_free(geometry.unit_walls(env.walls), geometry.box_footprint(2))
+    arrivals = 0
+    for t in range(400):
+        new = move(jax.random.split(jax.random.key(100 + t), b), obstacles, params)
+        p = np.asarray(new.position)
+        assert roads[p[..., 1], p[..., 0]].all(), "a robot left the lanes"
+        assert robot_free[p[..., 1], p[..., 0]].all(), "a robot entered a shelf"
+        step = np.abs(p - np.asarray(obstacles.position)).sum(-1)
+        assert (step == 1).all(), "robots move continuously, 1 unit per step"
+        arrivals += int((np.asarray(new.destination) != np.asarray(obstacles.destination)).sum())
+        obstacles = new
+    assert arrivals > 0
+
+
+def test_invariants_over_random_episodes(warehouse):
+    env, params = warehouse
+    b, steps = 32, 200
+    vec = VecEnv(env, b)
+
+    def run(key):
+        key_reset, key_run = jax.random.split(key)
+        ts = vec.reset(key_reset, params)
+
+        def body(ts, k):
+            k_act, k_step = jax.random.split(k)
+            new = vec.step(k_step, ts.state, jax.random.randint(k_act, (b,), 0, 5), params)
+            return new, (ts.state, new.state, new.done, new.observation)
+
+        _, out = jax.lax.scan(body, ts, jax.random.split(key_run, steps))
+        return out
+
+    before, after, done, obs = jax.device_get(jax.jit(run)(jax.random.key(3)))
+    agent_free = env.agent_free_np
+    robot_free = geometry.footprint_free(geometry.unit_walls(env.walls), geometry.box_footprint(2))
+    for s in (before, after):
+        g = s.goal.position
+        a = s.agent
+        r = s.obstacles.position
+        assert agent_free[g[..., 1], g[..., 0]].all(), "goal inside a wall or outside the world"
+        assert agent_free[a[..., 1], a[..., 0]].all(), "agent inside a wall"
+        assert robot_free[r[..., 1], r[..., 0]].all(), "robot inside a shelf"
+        assert env.floor.roads[r[..., 1], r[..., 0]].all()
+    # previous obstacles are the obstacles of the step before (except where an episode restarted)
+    kept = ~done
+    assert (after.previous_obstacles[kept] == before.obstacles.position[kept]).all()
+    assert obs.shape == (steps, b, 32, 32, 5) and obs.dtype == np.uint8
+    assert done.any()

@@ -1,0 +1,77 @@
+"""The renderer: frames of the right size, PNG and GIF files, the ``rtmr render`` command."""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+import pytest
+from PIL import Image
+
+import rtmr
+from rtmr.core.interface import ConfigError
+from rtmr.viz import commands, viewer
+
+
+@pytest.fixture(scope="module")
+def episode():
+    env, params = rtmr.make("Warehouse-v0", delay=2)
+    policy = commands.scripted_policy("heuristic", env)
+    history = viewer.run_episode(env, params, policy, jax.random.key(0), steps=6)
+    return env, params, history
+
+
+def test_frame_shows_world_and_all_channels(episode):
+    env, params, history = episode
+    state, obs = history[-1]
+    frame = viewer.render_frame(env, state, params, obs, scale=3)
+    world = viewer.draw_world(env, state, scale=3)
+    assert world.size == (480, 480)
+    assert frame.width > world.width + 2 * 128 and frame.height >= world.height
+    pixels = np.asarray(world)
+    agent = np.asarray(state.env_state.agent) * 3
+    assert tuple(pixels[agent[1], agent[0]]) == viewer.GREEN  # agent at its centre
+    goal = np.asarray(state.env_state.goal.position) * 3
+    assert tuple(pixels[goal[1], goal[0]]) == viewer.BLUE
+    robot = np.asarray(state.env_state.obstacles.position[0]) * 3
+    assert tuple(pixels[robot[1], robot[0]]) in (viewer.RED, viewer.GREEN, viewer.BLUE)
+    assert (pixels == np.array(viewer.GRAY)).all(-1).mean() > 0.2  # shelves and boundary
+    tiles = viewer.observation_tiles(np.asarray(obs.base))
+    assert [name for name, _ in tiles][:5] == ["obstacles", "previous obstacles", "goal", "walls", "plan"]
+
+
+def test_png_and_gif_files(episode, tmp_path):
+    env, params, history = episode
+    frames = [viewer.render_frame(env, s, params, o) for s, o in history]
+    png, gif = tmp_path / "frame.png", tmp_path / "episode.gif"
+    viewer.save_png(frames[-1], str(png))
+    viewer.save_gif(frames, str(gif))
+    with Image.open(png) as im:
+        assert im.size == frames[-1].size
+    with Image.open(gif) as im:
+        assert im.size == frames[0].size and im.n_frames == len(history) == 7
+
+
+def test_render_command(tmp_path, capsys):
+    out = tmp_path / "evade.gif"
+    commands.render(env="evade", policy="random", out=str(out), seed=1, delay=2, steps=3)
+    with Image.open(out) as im:
+        assert 2 <= im.n_frames <= 4
+    png = tmp_path / "evade.png"
+    commands.render(env="evade", policy="heuristic", out=str(png), steps=2)
+    assert png.exists() and "wrote" in capsys.readouterr().out
+
+
+def test_render_refuses_what_it_cannot_do(tmp_path):
+    with pytest.raises(ConfigError, match="policy='greedy'"):
+        commands.render(policy="greedy", out=str(tmp_path / "x.gif"), steps=1)
+    with pytest.raises(ConfigError, match="out="):
+        commands.render(out=str(tmp_path / "x.mp4"), steps=1)
+    try:
+        import rtmr.train.checkpoint as ckpt  # noqa: F401
+
+        has_loader = hasattr(ckpt, "load_policy")
+    except ModuleNotFoundError:
+        has_loader = False
+    if not has_loader:
+        with pytest.raises(ConfigError, match="not available yet"):
+            commands.render(checkpoint="run/ckpt", out=str(tmp_path / "x.gif"), steps=1)
