@@ -1,0 +1,182 @@
+"""Methods: which part of the joint action is learned, and what fixes the rest (paper, Section 6.3).
+
+A method is a policy wrapper. The policy proposes a joint action ``a = a^c + 5 a^p``; the method
+overrides part of it from the real-time state and the observation, and the rest is the policy's:
+
+==================  =========================================================================
+method              overridden
+==================  =========================================================================
+``full``            nothing (the paper's method)
+``freeze``          while w > 0 the control is Stay ("Freeze While Waiting")
+``avoid``           while w > 0 the control moves directly away from the nearest obstacle pixel
+                    in view (image channel 0), along the axis of the larger offset; Stay when no
+                    obstacle is in view ("Avoid Obstacles While Waiting")
+``fixed-N``         the plan bit, always: a request on the episode's first step and N steps after
+                    each plan arrives ("Fixed Frequency (N)")
+``fixed-literal-N`` the plan bit, always: a request whenever t % N == 0
+==================  =========================================================================
+
+Why the fixed-N schedule counts from the plan's arrival: with δ = 20 a literal "request every N
+steps" at N = 10 restarts the computation in progress on every request, so no plan ever arrives,
+yet the paper's Table 1 has Fixed Frequency (10) succeeding 90% of the time with ~4 plans per
+episode. Requesting N steps after each arrival gives, at δ = 20, one plan per N + δ steps: about
+4 in a ~100-step episode at N = 10, and fewer for larger N, in line with Table 1. The literal reading
+is kept as ``fixed-literal-N``.
+
+Training uses the same functions as evaluation: ``apply_method`` for the action that is executed
+and ``learned_components`` for which parts of it the policy chose (PPO's log-probabilities count
+only those, ``rtmr.train.distribution``).
+
+The avoid rule reads the egocentric image with the agent at its centre (for the gridworlds the
+agent's centre is the corner shared by the four central pixels; for odd sizes the centre pixel).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP, ConfigError
+
+KINDS = ("full", "freeze", "avoid", "fixed", "fixed-literal")
+#: The forms ``parse_method`` accepts, for error messages and the command line.
+FORMS = ("full", "freeze", "avoid", "fixed-N", "fixed-literal-N")
+#: The paper's fixed-frequency intervals.
+PAPER_INTERVALS = (10, 20, 40, 80)
+
+
+@dataclasses.dataclass(frozen=True)
+class Method:
+    """A parsed method; static (a Python value, not traced)."""
+
+    kind: str  # one of KINDS
+    interval: int = 0  # N for the fixed kinds, else 0
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ConfigError(f"method kind={self.kind!r} is not allowed: kind must be one of {', '.join(KINDS)}")
+        fixed = self.kind.startswith("fixed")
+        if fixed and not (isinstance(self.interval, int) and self.interval >= 1):
+            raise ConfigError(f"method interval={self.interval!r} is not allowed: N must be an integer >= 1")
+        if not fixed and self.interval != 0:
+            raise ConfigError(f"method interval={self.interval!r} is not allowed: only fixed methods take an N")
+
+    def __str__(self) -> str:
+        return f"{self.kind}-{self.interval}" if self.kind.startswith("fixed") else self.kind
+
+    @property
+    def overrides_control(self) -> bool:
+        return self.kind in ("freeze", "avoid")
+
+    @property
+    def overrides_plan(self) -> bool:
+        return self.kind.startswith("fixed")
+
+
+def parse_method(text: str | Method) -> Method:
+    """``"full"``, ``"freeze"``, ``"avoid"``, ``"fixed-10"``, ``"fixed-literal-10"`` -> ``Method``."""
+    if isinstance(text, Method):
+        return text
+    name = str(text).strip().lower()
+    if name in ("full", "freeze", "avoid"):
+        return Method(name)
+    match = re.fullmatch(r"(fixed|fixed-literal)-(\d+)", name)
+    if match and int(match.group(2)) >= 1:
+        return Method(match.group(1), int(match.group(2)))
+    raise ConfigError(
+        f"method={text!r} is not allowed: method must be one of {', '.join(FORMS)} (N an integer >= 1, "
+        f"the paper's N are {', '.join(map(str, PAPER_INTERVALS))})"
+    )
+
+
+def paper_methods() -> tuple[str, ...]:
+    """The methods of the paper's Tables 1 and 2, in their order."""
+    return ("freeze", "avoid", *(f"fixed-{n}" for n in PAPER_INTERVALS), "full")
+
+
+def avoid_control(image: jax.Array) -> jax.Array:
+    """The control moving directly away from the nearest obstacle pixel of an egocentric image.
+
+    Args:
+        image: [..., H, W, C] uint8, channel 0 the obstacles, the agent at the image centre.
+
+    Returns:
+        [...] int32 control: along the axis of the larger offset (x on ties), away from the obstacle;
+        Stay where no obstacle is in view or the nearest one is at the centre itself.
+    """
+    h, w = image.shape[-3], image.shape[-2]
+    # Pixel i spans [i, i + 1); the agent sits at (w / 2, h / 2) in those units.
+    ys = jnp.arange(h, dtype=jnp.float32) + 0.5 - h / 2
+    xs = jnp.arange(w, dtype=jnp.float32) + 0.5 - w / 2
+    dy, dx = jnp.meshgrid(ys, xs, indexing="ij")  # [H, W]
+    present = image[..., 0] > 0  # [..., H, W]
+    d2 = jnp.where(present, dx**2 + dy**2, jnp.inf).reshape(*present.shape[:-2], h * w)
+    nearest = jnp.argmin(d2, axis=-1)
+    ox, oy = dx.reshape(-1)[nearest], dy.reshape(-1)[nearest]
+    horizontal = jnp.abs(ox) >= jnp.abs(oy)
+    away = jnp.where(horizontal, jnp.where(ox > 0, LEFT, RIGHT), jnp.where(oy > 0, UP, DOWN))
+    none = ~jnp.any(present, axis=(-2, -1)) | ((ox == 0) & (oy == 0))
+    return jnp.where(none, STAY, away).astype(jnp.int32)
+
+
+def scheduled_request(method: Method, state: Any) -> jax.Array:
+    """The fixed methods' plan bit from the real-time state ([...] bool)."""
+    n = method.interval
+    if method.kind == "fixed-literal":
+        return state.t % n == 0
+    # First step of the episode, then N steps after each arrival (plan_age counts from delivery).
+    return (state.wait == 0) & ((state.t == 0) | (state.plan_age >= n))
+
+
+def learned_components(method: Method | str, state: Any, observation: Any = None) -> tuple[jax.Array, jax.Array]:
+    """Which parts of the joint action the policy chose this step.
+
+    Args:
+        method: the method.
+        state: ``RealTimeState``, batched [...] or not.
+        observation: unused today (part of the signature so a method may read it).
+
+    Returns:
+        (control_learned [...] bool, plan_learned [...] bool).
+    """
+    del observation
+    method = parse_method(method)
+    shape = jnp.shape(state.wait)
+    true = jnp.ones(shape, bool)
+    if method.overrides_control:
+        return state.wait == 0, true
+    if method.overrides_plan:
+        return true, jnp.zeros(shape, bool)
+    return true, true
+
+
+def apply_method(method: Method | str, state: Any, observation: Any, action: jax.Array) -> jax.Array:
+    """The executed joint action: ``action`` with the method's components overridden.
+
+    Jittable; works on single environments and on batches (any matching leading dimensions).
+
+    Args:
+        method: the method (``Method`` or its string form).
+        state: ``RealTimeState`` [...].
+        observation: ``RealTimeObservation`` [...] (``base`` [..., H, W, C]).
+        action: [...] int32 joint action proposed by the policy.
+
+    Returns:
+        [...] int32 joint action.
+    """
+    method = parse_method(method)
+    action = jnp.asarray(action, jnp.int32)
+    control = action % NUM_CONTROLS
+    request = action // NUM_CONTROLS
+    waiting = state.wait > 0
+    if method.kind == "freeze":
+        control = jnp.where(waiting, STAY, control)
+    elif method.kind == "avoid":
+        control = jnp.where(waiting, avoid_control(observation.base), control)
+    elif method.overrides_plan:
+        request = scheduled_request(method, state).astype(jnp.int32)
+    return (control + NUM_CONTROLS * request).astype(jnp.int32)

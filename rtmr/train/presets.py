@@ -1,0 +1,91 @@
+"""Presets: named starting points for a ``TrainConfig``.
+
+* ``paper``: Table 3 and the curriculum of Section 6.2 exactly: PPO at 512 environments, 32-step
+  unrolls, 8 minibatches of 256 sequences, 4 passes, lr 3e-4, γ 0.99, ε 0.2, no entropy bonus,
+  10 deterministic evaluations per stage; stages (δ, steps) = (2, 1e7), (10, 1e7), (20, 3e7);
+  final evaluation on 2048 episodes at δ = 20.
+* ``quick``: minutes on a 2-core CPU (about 10-15). Differs from Table 3 so that learning shows
+  sooner: 64 environments, 16 minibatches of 32 sequences, 2 passes (32 Adam steps per 16,384-step
+  iteration, 4x more per sample than Table 3), lr 5e-4, the curriculum shortened to (2, 2.0M),
+  (10, 0.6M), (20, 1.0M) steps, 5 evaluations per stage of 128 episodes, a final evaluation on 512
+  episodes; and, for the gridworlds, the progress shaping weight 10 instead of the environment's 1
+  (``progress_weight``; potential-based, so the optimal policy is unchanged), with which the agent
+  heads for the goal instead of first learning to park out of the robots' way
+  (``docs/training.md``).
+* ``smoke``: seconds; for tests only: a handful of environments and iterations and a tiny network.
+
+Command-line overrides are applied on top (``rtmr.train.commands``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from rtmr.core.interface import ConfigError
+from rtmr.train.config import (
+    CurriculumConfig,
+    EnvConfig,
+    EvalConfig,
+    NetworkConfig,
+    PPOConfig,
+    Stage,
+    TrainConfig,
+)
+
+PRESETS = ("smoke", "quick", "paper")
+
+
+def paper() -> TrainConfig:
+    """Table 3 and the curriculum (2, 1e7), (10, 1e7), (20, 3e7)."""
+    return TrainConfig(preset="paper")
+
+
+def quick() -> TrainConfig:
+    """Minutes on a 2-core CPU; see the module docstring for how it differs from Table 3."""
+    return TrainConfig(
+        ppo=PPOConfig(
+            num_envs=64,
+            learning_rate=5e-4,
+            batch_size=32,
+            num_minibatches=16,
+            num_updates_per_batch=2,
+        ),
+        curriculum=CurriculumConfig(stages=(Stage(2, 2_000_000), Stage(10, 600_000), Stage(20, 1_000_000))),
+        eval=EvalConfig(num_evals=5, num_eval_envs=128, final_episodes=512),
+        preset="quick",
+    )
+
+
+def smoke() -> TrainConfig:
+    """Seconds: for tests and for checking that a command line works."""
+    return TrainConfig(
+        ppo=PPOConfig(num_envs=8, unroll_length=8, batch_size=4, num_minibatches=4, num_updates_per_batch=2),
+        network=NetworkConfig(conv=((8, 3, 3),), hidden=32),
+        curriculum=CurriculumConfig(stages=(Stage(2, 256), Stage(10, 256), Stage(20, 256))),
+        eval=EvalConfig(num_evals=2, num_eval_envs=8, final_episodes=8),
+        preset="smoke",
+    )
+
+
+def preset(name: str, env: str = "Warehouse-v0", method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
+    """The preset ``name`` for an environment and method."""
+    makers = {"smoke": smoke, "quick": quick, "paper": paper}
+    if name not in makers:
+        raise ConfigError(f"preset={name!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
+    config = makers[name]()
+    options = dict(QUICK_ENV_OPTIONS) if name == "quick" and _has_setting(env, "progress_weight") else {}
+    return dataclasses.replace(config, env=EnvConfig(name=env, options=options), method=method, seed=seed,
+                               num_seeds=num_seeds)
+
+
+#: Environment settings of the quick preset (where the environment has them).
+QUICK_ENV_OPTIONS = {"progress_weight": 10.0}
+
+
+def _has_setting(env: str, name: str) -> bool:
+    import inspect
+
+    from rtmr import registry
+
+    cls = registry._REGISTRY[registry._canonical(env)]()
+    return name in inspect.signature(cls.default_params).parameters

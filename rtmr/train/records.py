@@ -1,0 +1,122 @@
+"""The run folder's metric records: JSON lines, CSV and (optionally) TensorBoard.
+
+Every record is a flat dict with ``kind`` (``train``, ``eval``, ``stage``), ``step`` (environment
+steps trained on), ``stage``, ``delay``, ``seed`` and the metrics. All go to ``metrics.jsonl``;
+``train`` and ``eval`` records also go to ``train.csv`` and ``eval.csv`` (one row per seed), and
+scalars to TensorBoard event files under ``tb/seed<k>/`` when tensorboardX is installed.
+
+On resumption, records newer than the checkpoint (written after it, before the interruption) are
+dropped so that the files read as one uninterrupted run; TensorBoard is told the same through
+``purge_step``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from rtmr.train.checkpoint import atomic_write
+
+RECORDS = "metrics.jsonl"
+CSV_KINDS = ("train", "eval")
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def read_records(run_dir: Path) -> list[dict[str, Any]]:
+    """All records of a run, in order (a half-written last line is skipped)."""
+    path = Path(run_dir) / RECORDS
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
+
+
+class Records:
+    """Appends records to the run folder's files."""
+
+    def __init__(self, run_dir: Path, num_seeds: int, tensorboard: bool, resume_step: int | None = None):
+        self.run_dir = Path(run_dir)
+        self.num_seeds = num_seeds
+        self.columns: dict[str, list[str]] = {}
+        if resume_step is not None:
+            self._truncate(resume_step)
+        self.jsonl = open(self.run_dir / RECORDS, "a")
+        self.csv_files = {kind: self._open_csv(kind) for kind in CSV_KINDS}
+        self.tb = self._open_tensorboard(resume_step) if tensorboard else None
+        self.tb_missing = tensorboard and self.tb is None
+
+    def _truncate(self, step: int) -> None:
+        kept = [r for r in read_records(self.run_dir) if r.get("step", 0) <= step and r.get("kind") != "final"]
+        atomic_write(self.run_dir / RECORDS, "".join(json.dumps(r) + "\n" for r in kept).encode())
+        for kind in CSV_KINDS:
+            rows = [r for r in kept if r.get("kind") == kind]
+            path = self.run_dir / f"{kind}.csv"
+            if not rows:
+                path.unlink(missing_ok=True)
+                continue
+            columns = list(rows[0])
+            buf = io.StringIO()
+            writer = csv.DictWriter(buf, columns, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(rows)
+            atomic_write(path, buf.getvalue().encode())
+
+    def _open_csv(self, kind: str):
+        path = self.run_dir / f"{kind}.csv"
+        if path.exists() and path.stat().st_size > 0:
+            with open(path, newline="") as f:
+                self.columns[kind] = next(csv.reader(f))
+        return open(path, "a", newline="")
+
+    def _open_tensorboard(self, resume_step: int | None):
+        try:
+            from tensorboardX import SummaryWriter
+        except ImportError:
+            return None
+        return [
+            SummaryWriter(str(self.run_dir / "tb" / f"seed{i}"), purge_step=resume_step)
+            for i in range(self.num_seeds)
+        ]
+
+    def write(self, record: dict[str, Any]) -> None:
+        record = {k: _clean(v) for k, v in record.items()}
+        self.jsonl.write(json.dumps(record) + "\n")
+        self.jsonl.flush()
+        kind = record.get("kind")
+        if kind in self.csv_files:
+            f = self.csv_files[kind]
+            if kind not in self.columns:
+                self.columns[kind] = list(record)
+                csv.writer(f).writerow(self.columns[kind])
+            csv.DictWriter(f, self.columns[kind], extrasaction="ignore").writerow(record)
+            f.flush()
+        if self.tb is not None and kind in CSV_KINDS:
+            writer = self.tb[int(record.get("seed", 0))]
+            for k, v in record.items():
+                if k in ("kind", "step", "seed") or not isinstance(v, (int, float)) or isinstance(v, bool):
+                    continue
+                name = k if "/" in k else f"{kind}/{k}"
+                if kind == "eval" and not name.startswith("eval/"):
+                    name = f"eval/{k}"
+                writer.add_scalar(name, v, int(record["step"]))
+
+    def close(self) -> None:
+        self.jsonl.close()
+        for f in self.csv_files.values():
+            f.close()
+        for w in self.tb or []:
+            w.close()

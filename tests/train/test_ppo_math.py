@@ -1,0 +1,170 @@
+"""GAE, the PPO loss and the learned-part log-probabilities against hand-computed values."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from rtmr.train import distribution
+from rtmr.train.config import PPOConfig
+from rtmr.train.ppo import Batch, compute_gae, ppo_loss
+
+R = np.array([1.0, 2.0, 3.0])
+V = np.array([10.0, 20.0, 30.0])
+BOOT = 40.0
+GAMMA, LAMBDA = 0.5, 0.5
+
+
+def _gae(truncation, termination):
+    col = lambda x: jnp.asarray(np.asarray(x, np.float32)[:, None])  # noqa: E731  [T, 1]
+    vs, adv = compute_gae(col(truncation), col(termination), col(R), col(V), jnp.array([BOOT], jnp.float32),
+                          LAMBDA, GAMMA)
+    return np.asarray(vs)[:, 0], np.asarray(adv)[:, 0]
+
+
+def test_gae_without_episode_ends():
+    # δ = r + γ v' - v = [1, -3, -7]; A = δ + γλ A' = [-0.1875, -4.75, -7]; vs = v + A.
+    vs, adv = _gae([0, 0, 0], [0, 0, 0])
+    np.testing.assert_allclose(vs, [9.8125, 15.25, 23.0])
+    # Brax's advantage is r + γ vs' - v (bootstrap 40 after the last step).
+    np.testing.assert_allclose(adv, [1 + 0.5 * 15.25 - 10, 2 + 0.5 * 23 - 20, 3 + 0.5 * 40 - 30])
+
+
+def test_gae_termination_bootstraps_from_zero():
+    # Step 1 terminates: δ1 = 2 - 20 = -18 and nothing flows back across it.
+    vs, adv = _gae([0, 0, 0], [0, 1, 0])
+    np.testing.assert_allclose(vs, [10 + 1 + 0.25 * -18, 20 - 18, 23.0])
+    np.testing.assert_allclose(adv, [1 + 0.5 * 2.0 - 10, 2 - 20, -7.0])
+
+
+def test_gae_truncation_is_masked_out():
+    # Step 1 times out: its TD error and advantage are zeroed, its target is its own value, and
+    # step 0 bootstraps from v1 = V(last observation of the timed-out episode) = 20.
+    vs, adv = _gae([0, 1, 0], [0, 0, 0])
+    np.testing.assert_allclose(vs, [11.0, 20.0, 23.0])
+    np.testing.assert_allclose(adv, [1.0, 0.0, -7.0])
+
+
+def test_gae_has_no_gradient():
+    f = lambda v: compute_gae(jnp.zeros((3, 1)), jnp.zeros((3, 1)), jnp.ones((3, 1)), v, jnp.zeros(1), 0.9, 0.9)[1].sum()  # noqa: E731
+    assert np.all(np.asarray(jax.grad(f)(jnp.ones((3, 1)))) == 0)
+
+
+def _softmax(x):
+    e = np.exp(x - x.max(-1, keepdims=True))
+    return e / e.sum(-1, keepdims=True)
+
+
+def test_learned_log_prob_is_the_marginal_of_the_learned_part():
+    logits = jnp.asarray(np.random.default_rng(0).normal(size=10), jnp.float32)
+    p = _softmax(np.asarray(logits, np.float64))
+    action = 7  # control 2, plan bit 1
+    full = float(distribution.learned_log_prob(logits, action, True, True))
+    plan_only = float(distribution.learned_log_prob(logits, action, False, True))
+    control_only = float(distribution.learned_log_prob(logits, action, True, False))
+    nothing = float(distribution.learned_log_prob(logits, action, False, False))
+    np.testing.assert_allclose(full, np.log(p[7]), rtol=1e-5)
+    np.testing.assert_allclose(plan_only, np.log(p[5:].sum()), rtol=1e-5)
+    np.testing.assert_allclose(control_only, np.log(p[2] + p[7]), rtol=1e-5)
+    assert nothing == pytest.approx(0.0, abs=1e-6)
+
+
+def test_mode_takes_the_mode_of_the_learned_marginal():
+    # Joint mode is (control 0, request): 0.4. But the plan-bit marginal prefers no request (0.6).
+    p = np.array([0.12, 0.12, 0.12, 0.12, 0.12, 0.4, 0.0, 0.0, 0.0, 0.0]) + 1e-9
+    logits = jnp.log(jnp.asarray(p / p.sum(), jnp.float32))
+    assert int(distribution.mode(logits)) == 5
+    assert int(distribution.mode(logits, False, True)) // 5 == 0
+    batch = jnp.stack([logits, logits])
+    np.testing.assert_array_equal(distribution.mode(batch, jnp.array([True, False]), True) // 5, [1, 0])
+
+
+def _loss_by_hand(logits, values, boot, action, old_logp, reward, terminated, truncated, cfg):
+    """Numpy re-derivation of Brax's loss for one sequence [T]."""
+    t_len = len(reward)
+    keep = 1 - truncated
+    cont = 1 - terminated * (1 - truncated)
+    v_next = np.append(values[1:], boot)
+    delta = (reward + cfg.discounting * cont * v_next - values) * keep
+    acc, gae = 0.0, np.zeros(t_len)
+    for t in reversed(range(t_len)):
+        acc = delta[t] + cfg.discounting * cont[t] * keep[t] * cfg.gae_lambda * acc
+        gae[t] = acc
+    vs = gae + values
+    adv = (reward + cfg.discounting * cont * np.append(vs[1:], boot) - values) * keep
+    adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    logp = np.log(_softmax(logits)[np.arange(t_len), action])
+    ratio = np.exp(logp - old_logp)
+    eps = cfg.clipping_epsilon
+    policy = -np.mean(np.minimum(ratio * adv, np.clip(ratio, 1 - eps, 1 + eps) * adv))
+    value = 0.5 * cfg.vf_loss_coefficient * np.mean((vs - values) ** 2)
+    p = _softmax(logits)
+    entropy = -np.mean(np.sum(p * np.log(p), -1))
+    return policy, value, entropy
+
+
+def test_ppo_loss_matches_a_hand_computation():
+    rng = np.random.default_rng(1)
+    t_len = 5
+    logits = rng.normal(size=(t_len, 10))
+    values = rng.normal(size=t_len)
+    boot = 0.7
+    action = rng.integers(0, 10, size=t_len)
+    old_logp = np.log(_softmax(logits)[np.arange(t_len), action]) + rng.normal(scale=0.3, size=t_len)
+    reward = rng.normal(size=t_len)
+    terminated = np.array([0, 0, 1, 0, 0.0])
+    truncated = np.array([0, 0, 0, 1, 0.0])
+    cfg = PPOConfig(discounting=0.9, gae_lambda=0.8, clipping_epsilon=0.2, entropy_cost=0.01)
+
+    # A stand-in network: observations are step indices, parameters are the outputs.
+    params = {"logits": jnp.asarray(logits, jnp.float32), "values": jnp.asarray(np.append(values, boot), jnp.float32)}
+    apply_fn = lambda prm, obs: (prm["logits"][jnp.minimum(obs, t_len - 1)], prm["values"][obs])  # noqa: E731
+    batch = Batch(
+        observation=jnp.arange(t_len)[None],
+        action=jnp.asarray(action[None], jnp.int32),
+        control_learned=jnp.ones((1, t_len), bool),
+        plan_learned=jnp.ones((1, t_len), bool),
+        log_prob=jnp.asarray(old_logp[None], jnp.float32),
+        reward=jnp.asarray(reward[None], jnp.float32),
+        terminated=jnp.asarray(terminated[None], bool),
+        truncated=jnp.asarray(truncated[None], bool),
+        bootstrap_observation=jnp.array([t_len]),
+    )
+    total, metrics = ppo_loss(params, apply_fn, batch, cfg)
+    policy, value, entropy = _loss_by_hand(logits, values, boot, action, old_logp, reward, terminated, truncated, cfg)
+    np.testing.assert_allclose(float(metrics["loss/policy"]), policy, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(float(metrics["loss/value"]), value, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(float(metrics["policy/entropy"]), entropy, rtol=1e-4)
+    np.testing.assert_allclose(float(total), policy + value - 0.01 * entropy, rtol=1e-4, atol=1e-6)
+
+
+def test_ppo_loss_counts_only_the_learned_part():
+    # With the control overridden on every step, the control logits get no gradient.
+    t_len = 4
+    rng = np.random.default_rng(2)
+    logits = jnp.asarray(rng.normal(size=(t_len, 10)), jnp.float32)
+    action = jnp.array([[0, 6, 3, 9]], jnp.int32)
+    params = {"logits": logits, "values": jnp.zeros(t_len + 1)}
+    apply_fn = lambda prm, obs: (prm["logits"][jnp.minimum(obs, t_len - 1)], prm["values"][obs])  # noqa: E731
+    batch = Batch(
+        observation=jnp.arange(t_len)[None],
+        action=action,
+        control_learned=jnp.zeros((1, t_len), bool),
+        plan_learned=jnp.ones((1, t_len), bool),
+        log_prob=distribution.learned_log_prob(logits, action[0], False, True)[None] - 0.1,
+        reward=jnp.asarray(rng.normal(size=(1, t_len)), jnp.float32),
+        terminated=jnp.zeros((1, t_len), bool),
+        truncated=jnp.zeros((1, t_len), bool),
+        bootstrap_observation=jnp.array([t_len]),
+    )
+    grads = jax.grad(lambda prm: ppo_loss(prm, apply_fn, batch, PPOConfig())[1]["loss/policy"])(params)["logits"]
+    g = np.asarray(grads).reshape(t_len, 2, 5)  # [T, plan bit, control]
+    # Shifting logits within one plan bit (a change of the control given the bit) leaves the
+    # marginal unchanged, so the gradient is the same for every control of a plan bit ... up to the
+    # softmax weights: what must vanish is the gradient projected on "mass inside a bit".
+    p = np.asarray(jax.nn.softmax(logits)).reshape(t_len, 2, 5)
+    inner = g / np.maximum(p, 1e-12)  # d loss / d log-mass of each joint action
+    np.testing.assert_allclose(inner - inner.mean(axis=2, keepdims=True), 0.0, atol=1e-4)
+    assert np.abs(g).max() > 1e-4  # the plan bit does get a gradient

@@ -1,0 +1,141 @@
+"""Training runs: reproducible, seed-vmapped = single seeds, one compilation for every stage."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from rtmr.core.interface import ConfigError
+from rtmr.train.checkpoint import load_policy, make_act, make_env
+from rtmr.train.config import Stage, stage_plans, validate
+from rtmr.train.loop import Trainer, train_run
+from rtmr.train.records import read_records
+
+from .helpers import options, tiny_config, train_rows
+
+
+def test_same_seed_gives_the_same_metrics(tmp_path):
+    config = tiny_config()
+    first = train_run(config, options(tmp_path / "a"))
+    second = train_run(config, options(tmp_path / "b"))
+    rows_a = train_rows(read_records(tmp_path / "a"))
+    rows_b = train_rows(read_records(tmp_path / "b"))
+    assert len(rows_a) == 6 and rows_a == rows_b
+    assert first["mean"] == second["mean"]
+    # ... and a different seed does not.
+    train_run(dataclasses.replace(config, seed=1), options(tmp_path / "c"))
+    assert train_rows(read_records(tmp_path / "c")) != rows_a
+
+
+def test_run_folder_layout(tmp_path):
+    out = tmp_path / "run"
+    train_run(tiny_config(), options(out, tensorboard=True))
+    names = {p.name for p in out.iterdir()}
+    assert {"config.json", "metrics.jsonl", "train.csv", "eval.csv", "checkpoints", "final_eval.json", "tb"} <= names
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["config"]["ppo"]["num_envs"] == 8 and len(saved["config_hash"]) == 64
+    records = read_records(out)
+    stages = [r for r in records if r["kind"] == "stage"]
+    assert [(r["stage"], r["delay"], r["event"]) for r in stages] == [
+        (0, 2, "start"), (0, 2, "end"), (1, 10, "start"), (1, 10, "end"), (2, 20, "start"), (2, 20, "end")
+    ]
+    assert [r["delay"] for r in records if r["kind"] == "train"] == [2, 2, 10, 10, 20, 20]
+    assert [r["step"] for r in records if r["kind"] == "train"] == [64, 128, 192, 256, 320, 384]
+    final = json.loads((out / "final_eval.json").read_text())
+    assert final["delay"] == 20 and final["episodes_per_seed"] == 4
+    assert set(final["mean"]) >= {"success", "length", "plans_requested", "finished"}
+    assert list((out / "tb" / "seed0").glob("events.out.tfevents.*"))
+
+    # The trained policy loads back for evaluation, with its env.
+    policy, method, config = load_policy(out)
+    assert str(method) == "full" and config.ppo.num_envs == 8
+    env, params = make_env(out, delay=5)
+    assert int(params.delay.values[0]) == 5
+    ts = env.reset(jax.random.PRNGKey(0), params)
+    action = policy(policy.params, ts.observation, jax.random.PRNGKey(1), True)
+    assert action.shape == () and 0 <= int(action) < env.num_actions
+    act = make_act(load_policy(out))
+    batch = jax.tree.map(lambda x: x[None], ts)
+    assert act(jax.random.split(jax.random.PRNGKey(2), 1), batch.state, batch.observation).shape == (1,)
+
+
+def _iterate(config, delays):
+    trainer = Trainer(config)
+    state = trainer.init()
+    out = []
+    for i, d in enumerate(delays):
+        if i:
+            state = trainer.start_stage(state, d)
+        state, metrics = trainer.iteration(state, d)
+        out.append(jax.device_get(metrics))
+    return trainer, state, out
+
+
+def test_vmapped_seeds_equal_single_seed_runs():
+    config = tiny_config()
+    _, both_state, both = _iterate(dataclasses.replace(config, num_seeds=2), [2, 2, 10])
+    for i, seed in enumerate((0, 1)):
+        _, one_state, one = _iterate(dataclasses.replace(config, seed=seed), [2, 2, 10])
+        for m_both, m_one in zip(both, one):
+            for k in m_one:
+                np.testing.assert_allclose(m_both[k][i], m_one[k][0], rtol=1e-4, atol=1e-6, err_msg=k)
+        for a, b in zip(jax.tree.leaves(both_state.params), jax.tree.leaves(one_state.params)):
+            np.testing.assert_allclose(np.asarray(a)[i], np.asarray(b)[0], rtol=1e-4, atol=1e-6)
+
+
+def test_curriculum_stages_do_not_recompile():
+    trainer, state, _ = _iterate(tiny_config(), [2, 2, 10, 10, 20, 7])
+    trainer.evaluate(state.params, 2, 0, 4)
+    trainer.evaluate(state.params, 20, 1, 4)
+    assert trainer.trace_counts == {"init": 1, "iteration": 1, "start_stage": 1, "evaluate": 1}
+
+
+def test_stage_rounding_follows_brax():
+    config = tiny_config(curriculum=dataclasses.replace(tiny_config().curriculum, stages=(Stage(2, 1000),)))
+    config = dataclasses.replace(config, eval=dataclasses.replace(config.eval, num_evals=10))
+    (plan,) = stage_plans(config)
+    # 9 epochs after the initial evaluation, ceil(1000 / (9 * 64)) = 2 iterations each.
+    assert (plan.epochs, plan.iterations_per_epoch, plan.iterations, plan.initial_eval) == (9, 2, 18, True)
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (lambda c: dataclasses.replace(c, ppo=dataclasses.replace(c.ppo, num_envs=3)), "num_envs"),
+        (lambda c: dataclasses.replace(c, ppo=dataclasses.replace(c.ppo, learning_rate=-1.0)), "learning_rate"),
+        (lambda c: dataclasses.replace(c, method="fixed-0"), "method"),
+        (lambda c: dataclasses.replace(c, curriculum=dataclasses.replace(c.curriculum, stages=(Stage(0, 10),))), "stages"),
+        (lambda c: dataclasses.replace(c, eval=dataclasses.replace(c.eval, num_evals=0)), "num_evals"),
+    ],
+)
+def test_bad_settings_are_refused_by_name(change, field):
+    with pytest.raises(ConfigError, match=field):
+        validate(change(tiny_config()))
+
+
+@pytest.mark.parametrize("method", ["freeze", "fixed-3"])
+def test_rollout_records_what_the_method_left_to_the_policy(method):
+    from rtmr.train.methods import parse_method
+    from rtmr.train.ppo import PPO
+
+    config = tiny_config(method=method)
+    trainer = Trainer(config)
+    ppo = PPO(trainer.env, config, parse_method(method))
+    state = jax.tree.map(lambda x: x[0], trainer.init())
+    params = trainer.base_params
+    _, batch, _ = jax.jit(ppo.rollout)(state.params, state.env, jax.random.PRNGKey(3), params)
+    waiting = np.asarray(batch.observation.waiting)
+    control = np.asarray(batch.action) % 5
+    request = np.asarray(batch.action) // 5
+    if method == "freeze":
+        assert waiting.any() and (~waiting).any()
+        np.testing.assert_array_equal(np.asarray(batch.control_learned), ~waiting)
+        assert np.all(control[waiting] == 4)  # Stay while waiting
+        assert np.asarray(batch.plan_learned).all()
+    else:
+        assert not np.asarray(batch.plan_learned).any() and np.asarray(batch.control_learned).all()
+        assert request[:, 0].sum() > 0 and request.mean() < 0.5  # scheduled, not the policy's coin flips
