@@ -92,7 +92,7 @@ def main() -> None:
     args = ap.parse_args()
 
     maze = ToyMaze(random_layout(args.size, args.density, 0), plan_capacity=4 * args.size)
-    env = RealTimeEnv(maze, plan_chunk=8)
+    env = RealTimeEnv(maze)
     params = env.default_params(delay=args.delay).replace(env=maze.default_params(horizon=500))
     n = env.n_control
     rate = 3.0 / 500.0

@@ -112,7 +112,7 @@ class RealTimeEnv(Environment):
     ``plans_delivered`` and ``plans_discarded``.
     """
 
-    def __init__(self, env: PlanningEnvironment, plan_chunk: int = 8):
+    def __init__(self, env: PlanningEnvironment, plan_chunk: int = 2):
         """
         Args:
             env: the environment to wrap.
