@@ -11,3 +11,10 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.path.join(tempfile.gettempdir(), "rtmr-test-jax-cache"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Start the longest tests first, so that with ``-n 2`` one worker runs the end-to-end
+    reproduction while the other works through the rest (the order is the same on every worker)."""
+    first = ("test_smoke_reproduction", "test_ppo_beats_a_random_policy", "test_kill_9_then_resume")
+    items.sort(key=lambda item: next((i for i, name in enumerate(first) if item.name.startswith(name)), len(first)))

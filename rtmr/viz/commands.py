@@ -10,26 +10,19 @@ POLICIES = ("random", "heuristic")
 
 
 def checkpoint_policy(path: str) -> Any:
-    """The policy stored at ``path``, as ``(key, state, observation) -> action``.
+    """The trained policy of a run folder or checkpoint, with its method applied, as
+    ``(key, state, observation) -> action`` for one unbatched environment (deterministic)."""
+    import jax
 
-    HOOK for the trainer: this needs a module ``rtmr.train.checkpoint`` with
-    ``load_policy(path)`` returning a function ``(key, observation) -> [] int32 joint action`` of
-    one unbatched ``RealTimeObservation``. Until that exists a clear error is raised.
-    """
-    try:
-        from rtmr.train import checkpoint
-    except ModuleNotFoundError as err:
-        if not (err.name or "").startswith("rtmr"):
-            raise
-        checkpoint = None
-    load = getattr(checkpoint, "load_policy", None)
-    if load is None:
-        raise ConfigError(
-            f"checkpoint={path!r} is not available yet: rendering a trained policy needs "
-            "rtmr.train.checkpoint.load_policy(path), which does not exist yet; use --policy random or heuristic"
-        )
-    act = load(path)
-    return lambda key, state, observation: act(key, observation)
+    from rtmr.train.checkpoint import load_policy, make_act
+
+    act = make_act(load_policy(path), deterministic=True)
+
+    def one(key, state, observation):
+        batched = jax.tree.map(lambda x: x[None], (key, state, observation))
+        return act(*batched)[0]
+
+    return one
 
 
 def scripted_policy(name: str, env: Any) -> Any:
@@ -61,7 +54,8 @@ def render(
         seed: random seed of the episode.
         delay: planning delay δ in steps.
         steps: most steps to run; the episode may end sooner.
-        checkpoint: a trained policy to load instead of a scripted one (not available yet).
+        checkpoint: a run folder or checkpoint file whose trained policy (with its method) to render
+            instead of a scripted one; the environment is then the run's own.
     """
     import jax
 
@@ -72,8 +66,14 @@ def render(
         raise ConfigError(f"steps={steps!r} is not allowed: steps must be an integer >= 0")
     if not out.lower().endswith((".gif", ".png")):
         raise ConfigError(f"out={out!r} is not allowed: out must end in .gif or .png")
-    rt_env, params = rtmr.make(env, delay=delay)
-    fn = checkpoint_policy(checkpoint) if checkpoint is not None else scripted_policy(policy, rt_env)
+    if checkpoint is not None:
+        from rtmr.train.checkpoint import make_env
+
+        rt_env, params = make_env(checkpoint, delay=delay)  # the environment the run trained on
+        fn = checkpoint_policy(checkpoint)
+    else:
+        rt_env, params = rtmr.make(env, delay=delay)
+        fn = scripted_policy(policy, rt_env)
     name = "checkpoint" if checkpoint is not None else policy
     title = f"{rt_env.env.name} / {name}"
     history = viewer.run_episode(rt_env, params, fn, jax.random.key(seed), steps)

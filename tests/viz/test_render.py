@@ -66,12 +66,5 @@ def test_render_refuses_what_it_cannot_do(tmp_path):
         commands.render(policy="greedy", out=str(tmp_path / "x.gif"), steps=1)
     with pytest.raises(ConfigError, match="out="):
         commands.render(out=str(tmp_path / "x.mp4"), steps=1)
-    try:
-        import rtmr.train.checkpoint as ckpt  # noqa: F401
-
-        has_loader = hasattr(ckpt, "load_policy")
-    except ModuleNotFoundError:
-        has_loader = False
-    if not has_loader:
-        with pytest.raises(ConfigError, match="not available yet"):
-            commands.render(checkpoint="run/ckpt", out=str(tmp_path / "x.gif"), steps=1)
+    with pytest.raises(ConfigError, match="no checkpoint found"):
+        commands.render(checkpoint=str(tmp_path / "no_run"), out=str(tmp_path / "x.gif"), steps=1)

@@ -1,0 +1,269 @@
+"""The reproduction pipeline: train, evaluate and tabulate every method on both environments.
+
+Layout of the output folder::
+
+    OUT/
+      <env>/<method>/seed<k>/        a training run folder (rtmr train) + its evaluation JSON
+      <env>/table.md, table.csv      the paper's Table 1 (Warehouse) or 2 (Evade) layout
+      <env>/metrics.png              the three metrics per method with 95% intervals
+      <env>/learning_curves.png      evaluation success rate over training, band over seeds
+      tables.md                      both tables, with the command, preset, seeds and machine
+
+Every step skips what is already done, so an interrupted reproduction resumes where it stopped
+(an interrupted training run resumes from its last checkpoint) and a larger ``seeds`` only adds
+the new seeds.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rtmr.core.interface import ConfigError
+
+ENVS = {"warehouse": "Warehouse-v0", "evade": "Evade-v0"}
+DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "paper": 2048}
+#: Assumed training speed for the up-front estimate before any run has been measured
+#: (steps per second, one seed, 2-core CPU; see the README's benchmark section).
+ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "paper": 3000.0}
+TRAINED = "trained.json"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    env: str  # "warehouse" | "evade"
+    method: str
+    seed: int
+
+    def folder(self, out: Path) -> Path:
+        return out / self.env / self.method / f"seed{self.seed}"
+
+
+def parse_envs(text: str) -> list[str]:
+    if text in ("both", "all"):
+        return list(ENVS)
+    names = [t.strip().lower() for t in text.split(",")]
+    for n in names:
+        if n not in ENVS:
+            raise ConfigError(f"env={n!r} is not allowed: env must be one of {', '.join(ENVS)}, or both")
+    return names
+
+
+def parse_methods(text: str) -> list[str]:
+    from rtmr.train.methods import paper_methods, parse_method
+
+    if text == "all":
+        return list(paper_methods())
+    return [str(parse_method(t)) for t in text.split(",")]
+
+
+def _steps_per_run(preset_name: str, env: str, method: str) -> int:
+    from rtmr.train.config import stage_plans
+    from rtmr.train.presets import preset
+
+    config = preset(preset_name, env=ENVS[env], method=method)
+    return sum(p.iterations for p in stage_plans(config)) * config.steps_per_iteration
+
+
+def _measured_sps(out: Path) -> float | None:
+    """Median training speed of the runs already in ``out`` (from their records)."""
+    from rtmr.train.records import read_records
+
+    speeds = []
+    for run in out.glob("*/*/seed*"):
+        rows = [r for r in read_records(run) if r.get("kind") == "train" and r.get("sps")]
+        speeds += [r["sps"] for r in rows[2:]]  # the first iterations include compilation
+    if not speeds:
+        return None
+    speeds.sort()
+    return float(speeds[len(speeds) // 2])
+
+
+def _hours(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool) -> None:
+    from rtmr.train import checkpoint as ckpt
+    from rtmr.train.config import RunOptions
+    from rtmr.train.loop import train_run
+    from rtmr.train.presets import preset
+
+    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed)
+    resume = (folder / "config.json").exists()
+    if resume and not ckpt.list_checkpoints(folder / "checkpoints"):
+        # Interrupted before its first checkpoint: nothing to resume; keep the logs aside.
+        aside = folder.with_name(f"{folder.name}.incomplete-{int(time.time())}")
+        shutil.move(str(folder), aside)
+        print(f"  {folder} had no checkpoint yet; moved it to {aside.name} and started again")
+        resume = False
+    t0 = time.monotonic()
+    train_run(config, RunOptions(out=folder, resume=resume, final_eval=False, progress=progress, tensorboard=False))
+    marker = {"seconds_this_session": time.monotonic() - t0, "preset": preset_name}
+    ckpt.atomic_write(folder / TRAINED, (json.dumps(marker) + "\n").encode())
+
+
+def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int):
+    """{env: {method: [per-seed summaries]}} and {env: {method: [(steps, success) per seed]}}."""
+    from rtmr.eval.runs import evaluation_path
+    from rtmr.train.records import read_records
+
+    results: dict[str, dict[str, list[dict[str, float]]]] = {}
+    curves: dict[str, dict[str, list[tuple[list[int], list[float]]]]] = {}
+    for env in envs:
+        results[env], curves[env] = {}, {}
+        for method in methods:
+            for seed in seeds:
+                folder = RunSpec(env, method, seed).folder(out)
+                path = evaluation_path(folder, delay, episodes)
+                if path.exists():
+                    body = json.loads(path.read_text())
+                    results[env].setdefault(method, []).extend(s["summary"] for s in body["seeds"])
+                # A stage's closing and the next stage's opening evaluation share a step: keep the later.
+                by_step = {r["step"]: r["eval/success"] for r in read_records(folder)
+                           if r.get("kind") == "eval" and "eval/success" in r}
+                if by_step:
+                    steps = sorted(by_step)
+                    curves[env].setdefault(method, []).append((steps, [by_step[s] for s in steps]))
+    return results, curves
+
+
+def _stage_starts(out: Path, env: str) -> list[float]:
+    for config in sorted(out.glob(f"{env}/*/seed*/config.json")):
+        stages = json.loads(config.read_text()).get("stages", [])
+        starts, total = [], 0
+        for s in stages[:-1]:
+            total += s["steps"]
+            starts.append(total)
+        return starts
+    return []
+
+
+def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int,
+                  preset_name: str, command: str) -> dict[str, Any]:
+    """Tables (Markdown, CSV) and figures from whatever evaluations exist."""
+    from rtmr.eval.runs import machine
+    from rtmr.eval.tables import csv_table, markdown_table
+    from rtmr.train.checkpoint import atomic_write
+    from rtmr.viz.plots import plot_learning_curves, plot_metrics
+
+    results, curves = collect(out, envs, methods, seeds, delay, episodes)
+    host = machine()
+    sections = []
+    for env in envs:
+        if not results[env]:
+            continue
+        n = sorted({len(v) for v in results[env].values()})
+        footer = (
+            f"Preset `{preset_name}`, seeds {seeds[0]}–{seeds[-1]} ({'/'.join(map(str, n))} per method), "
+            f"{episodes} evaluation episodes per seed at δ = {delay}, deterministic policy; "
+            f"mean ± 95% Student-t half-width over seeds. Machine: {host}. Paper columns: 20 seeds, "
+            "2048 episodes, 5×10^7 training steps."
+        )
+        md = markdown_table(env, results[env], footer)
+        folder = out / env
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write(folder / "table.md", md.encode())
+        atomic_write(folder / "table.csv", csv_table(env, results[env]).encode())
+        subtitle = f"preset {preset_name}, {episodes} episodes/seed, δ = {delay}"
+        plot_metrics(env, results[env], str(folder / "metrics.png"), subtitle=subtitle)
+        if curves[env]:
+            plot_learning_curves(env, curves[env], str(folder / "learning_curves.png"),
+                                 stage_boundaries=_stage_starts(out, env), subtitle=f"preset {preset_name}")
+        sections.append(md)
+    if sections:
+        text = f"# Reproduction of Tables 1 and 2\n\nCommand: `{command}`\n\n" + "\n".join(sections)
+        atomic_write(out / "tables.md", text.encode())
+    return results
+
+
+def reproduce(
+    env: str = "both",
+    preset: str = "quick",
+    seeds: int = 3,
+    methods: str = "all",
+    out: str = "results/quick",
+    episodes: int | None = None,
+    delay: str = "20",
+    eval_batch: int = 512,
+    first_seed: int = 0,
+    progress: bool = True,
+) -> None:
+    """Train, evaluate and tabulate every method for every seed; resumable.
+
+    Args:
+        env: warehouse, evade, or both.
+        preset: smoke (seconds per run), quick (minutes per run on a 2-core CPU) or paper (Table 3
+            and the 5×10^7-step curriculum: hours per run on a CPU).
+        seeds: how many seeds per method (seeds first_seed .. first_seed + seeds - 1).
+        methods: "all" (the paper's seven) or a comma-separated list, e.g. full,freeze,fixed-20.
+        out: output folder; what is already in it is reused.
+        episodes: evaluation episodes per seed (default: smoke 16, quick 512, paper 2048).
+        delay: δ at evaluation: an integer (the paper: 20), uniform:LOW:HIGH or categorical:D=W,...
+        eval_batch: evaluation episodes run together.
+        first_seed: the first seed.
+        progress: show the trainer's progress bar.
+    """
+    from rtmr.eval.runs import evaluate_run, evaluation_path, parse_delay
+    from rtmr.train.presets import PRESETS
+
+    if preset not in PRESETS:
+        raise ConfigError(f"preset={preset!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
+    if not (isinstance(seeds, int) and seeds >= 1):
+        raise ConfigError(f"seeds={seeds!r} is not allowed: seeds must be an integer >= 1")
+    parse_delay(delay)
+    env_names = parse_envs(env)
+    method_names = parse_methods(methods)
+    episodes = DEFAULT_EPISODES[preset] if episodes is None else episodes
+    if episodes < 1:
+        raise ConfigError(f"episodes={episodes} is not allowed: episodes must be >= 1")
+    seed_list = list(range(first_seed, first_seed + seeds))
+    root = Path(out)
+    command = "rtmr reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else (
+        f"rtmr reproduce --env {env} --preset {preset} --seeds {seeds} --methods {methods} --out {out}")
+
+    specs = [RunSpec(e, m, s) for e in env_names for m in method_names for s in seed_list]
+    pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes).exists()]
+    to_train = [s for s in pending if not (s.folder(root) / TRAINED).exists()]
+    steps = {s: _steps_per_run(preset, s.env, s.method) for s in to_train}
+    measured = _measured_sps(root)
+    sps = measured or ASSUMED_SPS[preset]
+    total = sum(steps.values())
+    print(
+        f"reproduce: {len(specs)} runs ({len(env_names)} env × {len(method_names)} methods × {seeds} seeds), "
+        f"{len(specs) - len(pending)} already evaluated, {len(to_train)} to train "
+        f"({total:,} environment steps), then {len(pending)} evaluations of {episodes} episodes at δ = {delay}."
+    )
+    if to_train:
+        print(
+            f"estimated training time: about {_hours(total / sps)} at ~{sps:,.0f} steps/s "
+            f"({'measured on earlier runs here' if measured else 'assumed for a 2-core CPU'})."
+            + (" The paper preset is 5×10^7 steps per run: hours per run on a CPU." if preset == "paper" else "")
+        )
+    started = time.monotonic()
+    trained_steps = 0
+    for i, spec in enumerate(pending, 1):
+        folder = spec.folder(root)
+        label = f"[{i}/{len(pending)}] {spec.env} {spec.method} seed {spec.seed}"
+        if spec in steps:
+            print(f"{label}: training ({steps[spec]:,} steps) in {folder}", flush=True)
+            _train(spec, folder, preset, progress)
+            trained_steps += steps[spec]
+            elapsed = time.monotonic() - started
+            left = total - trained_steps
+            if left > 0:
+                print(f"  ETA for the remaining training: about {_hours(left * elapsed / trained_steps)}", flush=True)
+        print(f"{label}: evaluating {episodes} episodes at δ = {delay}", flush=True)
+        evaluate_run(folder, episodes=episodes, delay=delay, batch=eval_batch, progress=False)
+    write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+    print(f"tables and figures written under {root}")

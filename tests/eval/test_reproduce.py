@@ -1,0 +1,99 @@
+"""The reproduction pipeline end to end at the smoke preset, and the evaluate command."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rtmr.eval.reproduce import RunSpec, parse_envs, parse_methods
+from rtmr.eval.runs import evaluation_path, parse_delay
+from rtmr.core.interface import ConfigError
+
+ALL = ["freeze", "avoid", "fixed-10", "fixed-20", "fixed-40", "fixed-80", "full"]
+
+
+def rtmr_cli(*args, timeout=1500):
+    return subprocess.run([sys.executable, "-m", "rtmr.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_smoke_reproduction_of_both_environments_all_methods_two_seeds_and_its_resumption(tmp_path):
+    out = tmp_path / "repro"
+    # First pass: stop after part of the work, as an interruption would (one env, some methods).
+    first = rtmr_cli("reproduce", "--env", "warehouse", "--preset", "smoke", "--seeds", "2", "--methods",
+                     "full,freeze", "--out", str(out), "--no-progress")
+    assert first.returncode == 0, first.stderr[-3000:]
+    done_before = {p: p.stat().st_mtime_ns for p in out.glob("*/*/seed*/checkpoints/*.msgpack")}
+    assert len({p.parent.parent for p in done_before}) == 4
+
+    full = rtmr_cli("reproduce", "--env", "both", "--preset", "smoke", "--seeds", "2", "--methods", "all",
+                    "--out", str(out), "--no-progress")
+    assert full.returncode == 0, full.stderr[-3000:]
+    assert "4 already evaluated" in full.stdout and "24 to train" in full.stdout
+    # nothing that was done is trained again
+    for path, mtime in done_before.items():
+        assert path.stat().st_mtime_ns == mtime
+    for env in ("warehouse", "evade"):
+        table = (out / env / "table.md").read_text()
+        for label in ("Freeze While Planning", "Avoid Obstacles While Waiting", "Fixed Frequency (10)",
+                      "Fixed Frequency (80)", "Full Method"):
+            assert label in table
+        assert "Preset `smoke`" in table and "2 per method" in table
+        rows = (out / env / "table.csv").read_text().splitlines()
+        assert len(rows) == 1 + len(ALL)
+        assert all(r.split(",")[2] == "2" for r in rows[1:])
+        for figure in ("metrics.png", "learning_curves.png"):
+            assert (out / env / figure).stat().st_size > 10_000
+    assert "### Warehouse" in (out / "tables.md").read_text() and "### Evade" in (out / "tables.md").read_text()
+
+    again = rtmr_cli("reproduce", "--env", "both", "--preset", "smoke", "--seeds", "2", "--methods", "all",
+                     "--out", str(out), "--no-progress")
+    assert again.returncode == 0 and "28 already evaluated, 0 to train" in again.stdout
+
+
+@pytest.mark.slow
+def test_evaluate_a_smoke_checkpoint_rates_add_up_and_plans_match_the_episode_logs(tmp_path):
+    run = tmp_path / "run"
+    trained = rtmr_cli("train", "--env", "warehouse", "--method", "fixed-10", "--preset", "smoke", "--out", str(run),
+                       "--no-progress")
+    assert trained.returncode == 0, trained.stderr[-3000:]
+    result = rtmr_cli("evaluate", str(run), "--episodes", "24", "--delay", "20", "--batch", "16")
+    assert result.returncode == 0, result.stderr[-3000:]
+    body = json.loads(evaluation_path(run, "20", 24).read_text())
+    assert body["method"] == "fixed-10" and body["delay"] == "fixed(20)"
+    (seed,) = body["seeds"]
+    s, ep = seed["summary"], seed["episodes"]
+    assert s["success_rate"] + s["collision_rate"] + s["timeout_rate"] == pytest.approx(1.0)
+    assert len(ep["plans_requested"]) == 24
+    assert s["plans_per_episode"] == pytest.approx(sum(ep["plans_requested"]) / 24)
+    for i in range(24):
+        outcomes = ep["success"][i] + ep["collision"][i] + ep["timeout"][i]
+        assert outcomes == 1.0
+        # fixed-10 at δ = 20: a request on step 0, then 10 steps after each arrival: every 31 steps
+        assert ep["plans_requested"][i] == 1 + (ep["length"][i] - 1) // 31
+        assert ep["plans_discarded"][i] == 0
+    frame = tmp_path / "trained.png"
+    rendered = rtmr_cli("render", "--checkpoint", str(run), "--out", str(frame), "--steps", "5", "--delay", "20")
+    assert rendered.returncode == 0, rendered.stderr[-3000:]
+    assert frame.stat().st_size > 5_000
+    stochastic = rtmr_cli("evaluate", str(run), "--episodes", "8", "--delay", "uniform:10:30", "--batch", "8",
+                          "--stochastic")
+    assert stochastic.returncode == 0, stochastic.stderr[-3000:]
+    assert json.loads(evaluation_path(run, "uniform:10:30", 8).read_text())["delay"].startswith("categorical(10:")
+
+
+def test_bad_arguments_are_refused_with_their_names(tmp_path):
+    with pytest.raises(ConfigError, match="env='nope'"):
+        parse_envs("nope")
+    with pytest.raises(ConfigError, match="method"):
+        parse_methods("full,sometimes")
+    with pytest.raises(ConfigError, match="delay"):
+        parse_delay("soon")
+    with pytest.raises(ConfigError, match="delay"):
+        parse_delay("0")
+    assert parse_methods("all") == ALL
+    assert RunSpec("evade", "full", 3).folder(Path("x")) == Path("x/evade/full/seed3")
+    missing = rtmr_cli("evaluate", str(tmp_path / "no_such_run"), timeout=120)
+    assert missing.returncode != 0 and "no such folder" in missing.stderr
