@@ -12,7 +12,7 @@ Rates are environment steps per second (batch × steps / seconds). Each timed pr
 and run once before it is timed.
 
     JAX_PLATFORMS=cpu python bench/env_throughput.py [--steps 64] [--batch 512] [--envs Warehouse-v0 Evade-v0]
-        [--plan-chunk 8] [--request-prob 0.006] [--delay 2]
+        [--plan-chunk 2] [--request-prob 0.006] [--delay 2]
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=64, help="steps per timed rollout")
     parser.add_argument("--request-prob", type=float, default=0.006)
     parser.add_argument("--delay", type=int, default=2)
-    parser.add_argument("--plan-chunk", type=int, default=8, help="the wrapper's plans per compacted batch")
+    parser.add_argument("--plan-chunk", type=int, default=2, help="the wrapper's plans per compacted batch")
     args = parser.parse_args()
     for name in args.envs:
         result = bench(name, args.batch, args.steps, args.request_prob, args.delay, args.plan_chunk)
