@@ -33,6 +33,22 @@ def _keywords(fn: Callable) -> list[str]:
     return [p for p in inspect.signature(fn).parameters if p != "self"]
 
 
+def canonical(name: str) -> str:
+    """The registered spelling of ``name`` (case-insensitive, "-v0" optional); ConfigError if unknown."""
+    return _canonical(name)
+
+
+def settings(name: str) -> dict[str, list[str]]:
+    """The overrides ``make(name, ...)`` accepts, by where they go: ``wrapper``, ``static`` (the
+    environment's constructor) and ``tunable`` (its traced params)."""
+    cls = _REGISTRY[_canonical(name)]()
+    return {
+        "wrapper": list(_WRAPPER_PARAMS) + list(_WRAPPER_STATIC),
+        "static": _keywords(cls.__init__),
+        "tunable": _keywords(cls.default_params),
+    }
+
+
 def make(name: str, **overrides: Any) -> tuple[RealTimeEnv, RealTimeParams]:
     """Build the real-time environment ``name`` with ``overrides``; returns ``(env, params)``."""
     key = _canonical(name)

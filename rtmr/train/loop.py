@@ -14,7 +14,6 @@ fresh episodes at the new δ.
 from __future__ import annotations
 
 import functools
-import inspect
 import json
 import time
 from pathlib import Path
@@ -57,10 +56,9 @@ def resolve_env(env: EnvConfig, discounting: float) -> EnvConfig:
     environment has one and it was not given."""
     from rtmr import registry
 
-    name = registry._canonical(env.name)  # raises ConfigError listing the registered names
-    cls = registry._REGISTRY[name]()
+    name = registry.canonical(env.name)  # raises ConfigError listing the registered names
     options = dict(env.options)
-    if "discount" in inspect.signature(cls.default_params).parameters and "discount" not in options:
+    if "discount" in registry.settings(name)["tunable"] and "discount" not in options:
         options["discount"] = discounting
     return EnvConfig(name=name, plan_cost=env.plan_cost, options=options)
 

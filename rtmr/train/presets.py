@@ -83,9 +83,6 @@ QUICK_ENV_OPTIONS = {"progress_weight": 10.0}
 
 
 def _has_setting(env: str, name: str) -> bool:
-    import inspect
-
     from rtmr import registry
 
-    cls = registry._REGISTRY[registry._canonical(env)]()
-    return name in inspect.signature(cls.default_params).parameters
+    return name in registry.settings(env)["tunable"]

@@ -313,3 +313,13 @@ def test_unknown_environment_and_setting_are_refused_with_what_is_allowed():
         rtmr.make("NoSuchEnv-v0")
     with pytest.raises(ConfigError, match="no setting speed; allowed: .*delay"):
         rtmr.make("ToyMaze-v0", speed=3)
+
+
+def test_registry_lists_where_each_setting_goes():
+    from rtmr import registry
+
+    assert registry.canonical("toymaze") == "ToyMaze-v0"
+    s = registry.settings("ToyMaze-v0")
+    assert s == {"wrapper": ["delay", "plan_cost", "plan_chunk"], "static": ["layout", "plan_capacity"], "tunable": ["horizon"]}
+    with pytest.raises(ConfigError, match="registered"):
+        registry.settings("nope")
