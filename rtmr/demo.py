@@ -24,7 +24,7 @@ def demo(delay: int = 3, plan_cost: float = 0.01, steps: int = 30, seed: int = 0
     key = jax.random.key(seed)
     ts = env.reset(key, params)
     print(f"{env.name}: delay={params.delay.describe()} plan_cost={plan_cost}")
-    print(" t  action        request  w  w/δ   waiting  plan  agent   reward")
+    print(" t  action      w  w/δ   waiting  plan  agent   reward")
     for t in range(steps):
         s = ts.state
         request = bool(s.plan.count == 0 and s.wait == 0)
@@ -33,8 +33,9 @@ def demo(delay: int = 3, plan_cost: float = 0.01, steps: int = 30, seed: int = 0
         key, sub = jax.random.split(key)
         ts = step(sub, s, action, params)
         o = ts.observation
+        label = CONTROL_NAMES[control] + ("+plan" if request else "")
         print(
-            f"{t:2d}  {CONTROL_NAMES[control]:<6} +{'plan' if request else '    '}  {str(request):<7}"
+            f"{t:2d}  {label:<10}"
             f"{int(ts.state.wait):2d}  {float(o.wait_fraction):.2f}  {str(bool(o.waiting)):<7}"
             f"{int(ts.state.plan.count):4d}  {np.asarray(ts.state.env_state.agent)}  {float(ts.reward):+.2f}"
         )

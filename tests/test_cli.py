@@ -1,0 +1,27 @@
+import subprocess
+import sys
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "rtmr.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_help_lists_every_subcommand():
+    out = run("--help")
+    assert out.returncode == 0
+    for name in ("demo", "render", "train", "evaluate", "reproduce"):
+        assert name in out.stdout
+
+
+def test_demo_shows_request_wait_and_delivery():
+    out = run("demo", "--delay", "2", "--steps", "4")
+    assert out.returncode == 0, out.stderr
+    rows = [line.split() for line in out.stdout.splitlines() if line[:2].strip().isdigit()]
+    assert rows[0][1] == "Stay+plan" and rows[0][2] == "2"  # w = δ after the request
+    assert rows[1][2] == "1" and rows[2][2] == "0"  # counts down, then the plan arrives
+    assert int(rows[1][5]) == 0 and int(rows[2][5]) > 0  # plan waypoints: none, then the plan
+
+
+def test_a_bad_flag_is_named():
+    out = run("train", "--preset", "enormous")
+    assert out.returncode != 0 and "enormous" in out.stderr
