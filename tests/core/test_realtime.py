@@ -13,16 +13,9 @@ from rtmr.core import delays
 from rtmr.core.interface import ConfigError, DOWN, RIGHT, STAY
 from rtmr.core.realtime import RealTimeEnv
 from rtmr.core.vector import VecEnv
-from rtmr.envs.toy_maze import ToyMaze
+from rtmr.envs.toy_maze import OPEN_ROOM, ToyMaze
 
-OPEN = (
-    "#######",
-    "#A....#",
-    "#.....#",
-    "#.....#",
-    "#....G#",
-    "#######",
-)
+OPEN = OPEN_ROOM
 N = 5  # control actions
 
 

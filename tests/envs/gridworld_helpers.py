@@ -65,3 +65,28 @@ def scripted(env, params, state, actions, key=None):
 
 def stay(n: int) -> list[int]:
     return [STAY] * n
+
+
+def random_rollout(env, params, batch: int, steps: int, key):
+    """``batch`` environments under random controls for ``steps`` steps (autoreset).
+
+    Returns, on the host, per step [steps, batch, ...]: (state before, state after, done,
+    observation after).
+    """
+    from rtmr.core.vector import VecEnv
+
+    vec = VecEnv(env, batch)
+
+    def run(key):
+        key_reset, key_run = jax.random.split(key)
+        ts = vec.reset(key_reset, params)
+
+        def body(ts, k):
+            k_act, k_step = jax.random.split(k)
+            new = vec.step(k_step, ts.state, jax.random.randint(k_act, (batch,), 0, 5), params)
+            return new, (ts.state, new.state, new.done, new.observation)
+
+        _, out = jax.lax.scan(body, ts, jax.random.split(key_run, steps))
+        return out
+
+    return jax.device_get(jax.jit(run)(key))

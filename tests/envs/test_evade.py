@@ -7,10 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from rtmr.core.interface import MOVES, RIGHT
-from rtmr.core.vector import VecEnv
 from rtmr.envs.evade import Evade
 from rtmr.envs.gridworld.motion import Burst
-from gridworld_helpers import QUIET, ROOM, place, scripted
+from gridworld_helpers import QUIET, ROOM, place, random_rollout, scripted
 
 
 def bursts(positions: np.ndarray, remaining: np.ndarray, direction: np.ndarray):
@@ -103,21 +102,7 @@ def test_blob_touching_the_agent_is_a_collision():
 def test_invariants_over_random_episodes(evade):
     env, params = evade
     b, steps = 32, 200
-    vec = VecEnv(env, b)
-
-    def run(key):
-        key_reset, key_run = jax.random.split(key)
-        ts = vec.reset(key_reset, params)
-
-        def body(ts, k):
-            k_act, k_step = jax.random.split(k)
-            new = vec.step(k_step, ts.state, jax.random.randint(k_act, (b,), 0, 5), params)
-            return new, (ts.state, new.state, new.done)
-
-        _, out = jax.lax.scan(body, ts, jax.random.split(key_run, steps))
-        return out
-
-    before, after, done = jax.device_get(jax.jit(run)(jax.random.key(4)))
+    before, after, done, _ = random_rollout(env, params, b, steps, jax.random.key(4))
     blob_free = np.asarray(env.blob_free)
     for s in (before, after):
         g, o = s.goal.position, s.obstacles.position

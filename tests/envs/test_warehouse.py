@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 from rtmr.core.interface import DOWN, LEFT, RIGHT, UP
-from rtmr.core.vector import VecEnv
 from rtmr.envs.gridworld import geometry
 from rtmr.envs.warehouse import Warehouse
 from rtmr.envs.warehouse import layout as floor_lib
-from gridworld_helpers import CORRIDOR, QUIET, place, robots, scripted, stay
+from gridworld_helpers import CORRIDOR, QUIET, place, random_rollout, robots, scripted, stay
 
 
 def corridor_env(num_obstacles: int = 1) -> Warehouse:
@@ -143,21 +142,7 @@ def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
 def test_invariants_over_random_episodes(warehouse):
     env, params = warehouse
     b, steps = 32, 200
-    vec = VecEnv(env, b)
-
-    def run(key):
-        key_reset, key_run = jax.random.split(key)
-        ts = vec.reset(key_reset, params)
-
-        def body(ts, k):
-            k_act, k_step = jax.random.split(k)
-            new = vec.step(k_step, ts.state, jax.random.randint(k_act, (b,), 0, 5), params)
-            return new, (ts.state, new.state, new.done, new.observation)
-
-        _, out = jax.lax.scan(body, ts, jax.random.split(key_run, steps))
-        return out
-
-    before, after, done, obs = jax.device_get(jax.jit(run)(jax.random.key(3)))
+    before, after, done, obs = random_rollout(env, params, b, steps, jax.random.key(3))
     agent_free = env.agent_free_np
     robot_free = geometry.footprint_free(geometry.unit_walls(env.walls), geometry.box_footprint(2))
     for s in (before, after):

@@ -6,6 +6,7 @@ import dataclasses
 import hashlib
 from pathlib import Path
 
+from rtmr.envs.toy_maze import OPEN_ROOM  # noqa: F401  (re-exported for the training tests)
 from rtmr.train.config import (
     CurriculumConfig,
     EnvConfig,
@@ -17,15 +18,6 @@ from rtmr.train.config import (
     TrainConfig,
 )
 
-#: A small open room: a random walk finds the goal sometimes, a learned policy always.
-OPEN_ROOM = (
-    "#######",
-    "#A....#",
-    "#.....#",
-    "#.....#",
-    "#....G#",
-    "#######",
-)
 
 
 def tiny_config(**changes) -> TrainConfig:

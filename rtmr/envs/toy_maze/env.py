@@ -31,6 +31,16 @@ DEFAULT_LAYOUT = (
     "#########",
 )
 
+#: A small open room: a random walk finds the goal sometimes, a planner always.
+OPEN_ROOM = (
+    "#######",
+    "#A....#",
+    "#.....#",
+    "#.....#",
+    "#....G#",
+    "#######",
+)
+
 
 @struct.dataclass
 class ToyMazeParams:
