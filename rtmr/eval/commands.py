@@ -36,4 +36,4 @@ def evaluate(
         f"success {m['success_rate']:.3f}, collision {m['collision_rate']:.3f}, time-out {m['timeout_rate']:.3f}, "
         f"plans/episode {m['plans_per_episode']:.2f}"
     )
-    print(f"written to {out or evaluation_path(run_dir, delay, episodes)}")
+    print(f"written to {out or evaluation_path(run_dir, delay, episodes, not stochastic)}")

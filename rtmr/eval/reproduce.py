@@ -113,7 +113,15 @@ def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool) -> Non
     ckpt.atomic_write(folder / TRAINED, (json.dumps(marker) + "\n").encode())
 
 
-def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int):
+def deterministic_eval(preset_name: str) -> bool:
+    """Whether the preset evaluates the most likely action (paper) or samples (quick)."""
+    from rtmr.train.presets import preset
+
+    return preset(preset_name).eval.deterministic
+
+
+def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int,
+            deterministic: bool = True):
     """{env: {method: [per-seed summaries]}} and {env: {method: [(steps, success) per seed]}}."""
     from rtmr.eval.runs import evaluation_path
     from rtmr.train.records import read_records
@@ -125,7 +133,7 @@ def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], de
         for method in methods:
             for seed in seeds:
                 folder = RunSpec(env, method, seed).folder(out)
-                path = evaluation_path(folder, delay, episodes)
+                path = evaluation_path(folder, delay, episodes, deterministic)
                 if path.exists():
                     body = json.loads(path.read_text())
                     results[env].setdefault(method, []).extend(s["summary"] for s in body["seeds"])
@@ -157,7 +165,8 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
     from rtmr.train.checkpoint import atomic_write
     from rtmr.viz.plots import plot_learning_curves, plot_metrics
 
-    results, curves = collect(out, envs, methods, seeds, delay, episodes)
+    deterministic = deterministic_eval(preset_name)
+    results, curves = collect(out, envs, methods, seeds, delay, episodes, deterministic)
     host = machine()
     sections = []
     for env in envs:
@@ -166,7 +175,8 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         n = sorted({len(v) for v in results[env].values()})
         footer = (
             f"Preset `{preset_name}`, seeds {seeds[0]}–{seeds[-1]} ({'/'.join(map(str, n))} per method), "
-            f"{episodes} evaluation episodes per seed at δ = {delay}, deterministic policy; "
+            f"{episodes} evaluation episodes per seed at δ = {delay}, "
+            f"{'deterministic' if deterministic else 'sampled (stochastic)'} policy; "
             f"mean ± 95% Student-t half-width over seeds. Machine: {host}. Paper columns: 20 seeds, "
             "2048 episodes, 5×10^7 training steps."
         )
@@ -233,7 +243,8 @@ def reproduce(
         f"rtmr reproduce --env {env} --preset {preset} --seeds {seeds} --methods {methods} --out {out}")
 
     specs = [RunSpec(e, m, s) for e in env_names for m in method_names for s in seed_list]
-    pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes).exists()]
+    deterministic = deterministic_eval(preset)
+    pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes, deterministic).exists()]
     to_train = [s for s in pending if not (s.folder(root) / TRAINED).exists()]
     steps = {s: _steps_per_run(preset, s.env, s.method) for s in to_train}
     measured = _measured_sps(root)
@@ -263,7 +274,9 @@ def reproduce(
             left = total - trained_steps
             if left > 0:
                 print(f"  ETA for the remaining training: about {_hours(left * elapsed / trained_steps)}", flush=True)
-        print(f"{label}: evaluating {episodes} episodes at δ = {delay}", flush=True)
-        evaluate_run(folder, episodes=episodes, delay=delay, batch=eval_batch, progress=False)
+        mode = "deterministic" if deterministic else "sampled"
+        print(f"{label}: evaluating {episodes} episodes at δ = {delay} ({mode} policy)", flush=True)
+        evaluate_run(folder, episodes=episodes, delay=delay, batch=eval_batch, deterministic=deterministic,
+                     progress=False)
     write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
     print(f"tables and figures written under {root}")

@@ -46,9 +46,11 @@ def machine() -> str:
     return f"{platform.machine()} {platform.system()}, {os.cpu_count()} cores, JAX {jax.__version__} on {jax.devices()[0].platform}"
 
 
-def evaluation_path(run_dir: Path, delay: str, episodes: int) -> Path:
+def evaluation_path(run_dir: Path, delay: str, episodes: int, deterministic: bool = True) -> Path:
+    """Where ``evaluate_run`` writes: one file per (δ, episodes, mode); sampled ones end ``_sampled``."""
     safe = str(delay).replace(":", "-").replace(",", "_").replace("=", "p")
-    return Path(run_dir) / f"evaluation_delay{safe}_episodes{episodes}.json"
+    mode = "" if deterministic else "_sampled"
+    return Path(run_dir) / f"evaluation_delay{safe}_episodes{episodes}{mode}.json"
 
 
 def evaluate_run(
@@ -102,6 +104,6 @@ def evaluate_run(
         "seeds": seeds,
         "mean": {k: float(np.mean([s["summary"][k] for s in seeds])) for k in keys},
     }
-    path = Path(out) if out is not None else evaluation_path(run_dir, str(delay), episodes)
+    path = Path(out) if out is not None else evaluation_path(run_dir, str(delay), episodes, deterministic)
     ckpt.atomic_write(path, (json.dumps(body) + "\n").encode())
     return body

@@ -130,7 +130,7 @@ def build_config(
     env_config = dataclasses.replace(config.env, options={**config.env.options, **parse_options(env_options)})
     if plan_cost is not None:
         env_config = dataclasses.replace(env_config, plan_cost=plan_cost)
-    env_config = resolve_env(env_config, config.ppo.discounting)
+    env_config = resolve_env(env_config)
     return validate(dataclasses.replace(config, curriculum=cur, env=env_config))
 
 

@@ -31,8 +31,7 @@ class EnvConfig:
     """r^p, the reward charged for every plan request."""
     options: dict[str, Any] = dataclasses.field(default_factory=dict)
     """Further ``rtmr.make`` overrides (static settings such as ``view_size``, tunable ones such as
-    ``horizon``). A ``discount`` the environment accepts (its progress shaping) is set to the PPO
-    discount unless given here."""
+    ``horizon``)."""
 
 
 @dataclasses.dataclass(frozen=True)

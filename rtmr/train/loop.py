@@ -51,16 +51,12 @@ _EVAL_SALT = 0x5EED_E7A1
 _FINAL_CHUNK = 512
 
 
-def resolve_env(env: EnvConfig, discounting: float) -> EnvConfig:
-    """The canonical environment name, and ``discount`` (progress shaping) set to γ where the
-    environment has one and it was not given."""
+def resolve_env(env: EnvConfig) -> EnvConfig:
+    """``env`` with its canonical name (refused with the registered names if unknown)."""
     from rtmr import registry
 
     name = registry.canonical(env.name)  # raises ConfigError listing the registered names
-    options = dict(env.options)
-    if "discount" in registry.settings(name)["tunable"] and "discount" not in options:
-        options["discount"] = discounting
-    return EnvConfig(name=name, plan_cost=env.plan_cost, options=options)
+    return EnvConfig(name=name, plan_cost=env.plan_cost, options=dict(env.options))
 
 
 def build_env(config: TrainConfig):

@@ -4,14 +4,14 @@
   unrolls, 8 minibatches of 256 sequences, 4 passes, lr 3e-4, γ 0.99, ε 0.2, no entropy bonus,
   10 deterministic evaluations per stage; stages (δ, steps) = (2, 1e7), (10, 1e7), (20, 3e7);
   final evaluation on 2048 episodes at δ = 20.
-* ``quick``: minutes on a 2-core CPU (about 10-15). Differs from Table 3 so that learning shows
-  sooner: 64 environments, 16 minibatches of 32 sequences, 2 passes (32 Adam steps per 16,384-step
-  iteration, 4x more per sample than Table 3), lr 5e-4, the curriculum shortened to (2, 2.0M),
-  (10, 0.6M), (20, 1.0M) steps, 5 evaluations per stage of 128 episodes, a final evaluation on 512
-  episodes; and, for the gridworlds, the progress shaping weight 10 instead of the environment's 1
-  (``progress_weight``; potential-based, so the optimal policy is unchanged), with which the agent
-  heads for the goal instead of first learning to park out of the robots' way
-  (``docs/training.md``).
+* ``quick``: minutes on a 2-core CPU (about 3 per run). Differs from Table 3 so that learning shows
+  sooner and a whole reproduction (7 methods x 2 environments x 3 seeds) fits an afternoon: 64
+  environments, 16 minibatches of 32 sequences, 2 passes (32 Adam steps per 16,384-step iteration,
+  4x more per sample than Table 3), lr 5e-4, the curriculum shortened to (2, 0.5M), (10, 0.15M),
+  (20, 0.35M) steps, 3 evaluations per stage of 64 episodes, a final evaluation on 512 episodes, and
+  **sampled (not deterministic) evaluation**: at this scale the learned request probability stays
+  below 1/2 on every step, so the most likely joint action never asks for a plan and the
+  deterministic policy shows none of the planning the trained policy does (``docs/training.md``).
 * ``smoke``: seconds; for tests only: a handful of environments and iterations and a tiny network.
 
 Command-line overrides are applied on top (``rtmr.train.commands``).
@@ -50,8 +50,8 @@ def quick() -> TrainConfig:
             num_minibatches=16,
             num_updates_per_batch=2,
         ),
-        curriculum=CurriculumConfig(stages=(Stage(2, 2_000_000), Stage(10, 600_000), Stage(20, 1_000_000))),
-        eval=EvalConfig(num_evals=5, num_eval_envs=128, final_episodes=512),
+        curriculum=CurriculumConfig(stages=(Stage(2, 500_000), Stage(10, 150_000), Stage(20, 350_000))),
+        eval=EvalConfig(num_evals=3, num_eval_envs=64, final_episodes=512, deterministic=False),
         preset="quick",
     )
 
@@ -73,16 +73,5 @@ def preset(name: str, env: str = "Warehouse-v0", method: str = "full", seed: int
     if name not in makers:
         raise ConfigError(f"preset={name!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
     config = makers[name]()
-    options = dict(QUICK_ENV_OPTIONS) if name == "quick" and _has_setting(env, "progress_weight") else {}
-    return dataclasses.replace(config, env=EnvConfig(name=env, options=options), method=method, seed=seed,
-                               num_seeds=num_seeds)
+    return dataclasses.replace(config, env=EnvConfig(name=env), method=method, seed=seed, num_seeds=num_seeds)
 
-
-#: Environment settings of the quick preset (where the environment has them).
-QUICK_ENV_OPTIONS = {"progress_weight": 10.0}
-
-
-def _has_setting(env: str, name: str) -> bool:
-    from rtmr import registry
-
-    return name in registry.settings(env)["tunable"]

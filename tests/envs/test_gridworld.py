@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rtmr.core.interface import ConfigError, RIGHT, STAY
+from rtmr.core.interface import LEFT, RIGHT, STAY, ConfigError
 from rtmr.core.vector import VecEnv
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse import Warehouse
@@ -39,21 +39,24 @@ def test_start_states(env_params):
     assert len({tuple(p) for p in a}) > 500
 
 
-def test_progress_term_is_potential_based():
+def test_progress_term_rewards_only_the_agents_own_approach():
     env = Warehouse(layout=CORRIDOR, stations=((6, 4), (42, 4)), num_obstacles=0)
-    gamma = 0.9
-    params = env.default_params(goal_move_prob=0.0, progress_weight=2.0, discount=gamma)
+    params = env.default_params(goal_move_prob=0.0, progress_weight=2.0)
     state = place(env.init(jax.random.key(0), params), agent=(6, 4), goal=(30, 4))
-    actions = [STAY, RIGHT, STAY] + [RIGHT] * 12
+    actions = [STAY, RIGHT, LEFT, STAY] + [RIGHT] * 12
     trs = scripted(env, params, state, actions)
     assert bool(trs[-1].state.success)
     rewards = np.array([float(tr.reward) for tr in trs])
-    phi0 = -2.0 * 24 / env.world_size
-    # sum_t γ^t (γ φ(s_{t+1}) - φ(s_t)) telescopes to -φ(s_0) since φ = 0 at the end
-    discounted = (gamma ** np.arange(len(rewards)) * rewards).sum()
-    assert discounted == pytest.approx(gamma ** (len(rewards) - 1) * 1.0 - phi0, rel=1e-5)
-    # a Stay step far from the goal is rewarded (γ - 1) φ(s) > 0: the potential is discounted
-    assert rewards[0] == pytest.approx((gamma - 1) * phi0, rel=1e-5)
+    step = 2.0 * 2 / env.world_size  # one 2-unit move straight at the goal
+    # Stay earns nothing (no bonus for surviving); towards and away are +/- one step's worth
+    assert rewards[0] == 0.0 and rewards[3] == 0.0
+    assert rewards[1] == pytest.approx(step) and rewards[2] == pytest.approx(-step)
+    # the progress adds up to the distance closed (24 units at the start, 2 at contact) + success
+    final_gap = abs(30 - int(trs[-1].state.agent[0]))
+    assert final_gap == 2
+    assert rewards.sum() == pytest.approx(2.0 * (24 - final_gap) / env.world_size + 1.0, rel=1e-5)
+    # the terminal step is rewarded for its move only: ending an episode is worth nothing extra
+    assert rewards[-1] == pytest.approx(step + 1.0, rel=1e-5)
 
 
 def _rollout(env, params, key, b, steps):
@@ -136,7 +139,6 @@ def test_step_compiles_once_for_new_param_values(evade):
         ("goal_move_max", 3),  # < goal_move_min (5 by default in Evade)
         ("collision_reward", 1.0),
         ("progress_weight", -1.0),
-        ("discount", 0.0),
         ("start_distance", -1.0),
         ("obstacle_clearance", -2.0),
         ("plan_margin", -1),

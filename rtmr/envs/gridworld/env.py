@@ -14,10 +14,12 @@ One step, from t to t + 1, in this order:
 Relative speeds are at most 3 units per step and every overlap spans at least 8 units, so checking
 the positions after the step cannot miss a contact that happened during it.
 
-Reward R_e: ``success_reward`` on success, ``collision_reward`` on collision, plus the
-potential-based progress term ``γ·φ(s') − φ(s)`` with ``φ(s) = −progress_weight · |agent − goal| /
-world_size`` and ``φ = 0`` in a terminal state, which leaves the optimal policy unchanged
-(Ng et al., 1999). The plan cost r^p is the real-time wrapper's, not the environment's.
+Reward R_e: ``success_reward`` on success, ``collision_reward`` on collision, plus the progress
+term ``progress_weight · (|agent − goal'| − |agent' − goal'|) / world_size``: how much closer the
+agent's own move brought it to the goal's new position (primes: after the step). It is zero for
+Stay and for a blocked move, and it does not reward surviving or ending an episode (why not a
+potential-based term: ``docs/environments.md``). The plan cost r^p is the real-time wrapper's,
+not the environment's.
 
 The planner f (``plan``) runs a breadth-first search over the agent's configuration space: nodes
 are agent centres on a ``plan_resolution``-unit lattice, one node per agent move at the default
@@ -193,13 +195,10 @@ class GridWorld(PlanningEnvironment):
         t = state.t + 1
         truncated = ~terminated & (t >= params.horizon)
 
-        potential_now = self.potential(state.agent, state.goal.position, params)
-        potential_next = jnp.where(terminated, 0.0, self.potential(agent, goal.position, params))
         reward = (
             jnp.where(success, params.success_reward, 0.0)
             + jnp.where(collision, params.collision_reward, 0.0)
-            + params.discount * potential_next
-            - potential_now
+            + self.progress(state.agent, agent, goal.position, params)
         ).astype(jnp.float32)
         new = GridWorldState(
             agent=agent,
@@ -214,10 +213,12 @@ class GridWorld(PlanningEnvironment):
         )
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)
 
-    def potential(self, agent: jax.Array, goal: jax.Array, params: GridWorldParams) -> jax.Array:
-        """φ(s) = −progress_weight · |agent − goal| / world_size, [] float32."""
-        distance = jnp.linalg.norm((agent - goal).astype(jnp.float32))
-        return -params.progress_weight * distance / self.world_size
+    def progress(self, agent: jax.Array, agent_next: jax.Array, goal: jax.Array, params: GridWorldParams) -> jax.Array:
+        """``progress_weight · (|agent − goal| − |agent_next − goal|) / world_size``, [] float32:
+        the agent's approach to ``goal`` (its position after the step) by its own move."""
+        before = jnp.linalg.norm((agent - goal).astype(jnp.float32))
+        after = jnp.linalg.norm((agent_next - goal).astype(jnp.float32))
+        return params.progress_weight * (before - after) / self.world_size
 
     def metrics(self, state: GridWorldState) -> dict[str, jax.Array]:
         return {
@@ -320,11 +321,10 @@ def check_int(field: str, value: Any, low: int, high: int | None = None) -> jax.
     return jnp.int32(value)
 
 
-def check_float(field: str, value: Any, low: float, high: float, *, low_open: bool = False) -> jax.Array:
-    """Validate a number in ``[low, high]`` (``(low, high]`` with ``low_open``); [] float32."""
-    ok = _is_number(value) and (value > low if low_open else value >= low) and value <= high
-    bracket = "(" if low_open else "["
-    require(bool(ok), field, value, f"a number in {bracket}{low}, {high}]")
+def check_float(field: str, value: Any, low: float, high: float) -> jax.Array:
+    """Validate a number in ``[low, high]``; [] float32."""
+    ok = _is_number(value) and low <= value <= high
+    require(bool(ok), field, value, f"a number in [{low}, {high}]")
     return jnp.float32(value)
 
 
@@ -337,7 +337,6 @@ def shared_params(
     success_reward: float,
     collision_reward: float,
     progress_weight: float,
-    discount: float,
     start_distance: float,
     obstacle_clearance: float,
     plan_margin: int,
@@ -352,7 +351,6 @@ def shared_params(
         success_reward=check_float("success_reward", success_reward, -inf, inf),
         collision_reward=check_float("collision_reward", collision_reward, -inf, 0.0),
         progress_weight=check_float("progress_weight", progress_weight, 0.0, inf),
-        discount=check_float("discount", discount, 0.0, 1.0, low_open=True),
         start_distance=check_float("start_distance", start_distance, 0.0, inf),
         obstacle_clearance=check_float("obstacle_clearance", obstacle_clearance, 0.0, inf),
         plan_margin=check_int("plan_margin", plan_margin, 0),

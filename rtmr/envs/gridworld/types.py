@@ -20,8 +20,7 @@ class GridWorldParams:
     goal_move_max: jax.Array  # [] int32, longest goal burst, steps
     success_reward: jax.Array  # [] float32, R_e on reaching the goal without collision
     collision_reward: jax.Array  # [] float32, R_e on touching an obstacle (a penalty: <= 0)
-    progress_weight: jax.Array  # [] float32, scale of the potential-based progress term; 0 = off
-    discount: jax.Array  # [] float32, γ of the progress term (the trainer's discount)
+    progress_weight: jax.Array  # [] float32, scale of the progress term (the agent's approach to the goal); 0 = off
     start_distance: jax.Array  # [] float32, least agent-goal centre distance at reset, units
     obstacle_clearance: jax.Array  # [] float32, least agent-obstacle centre distance at reset, units
     plan_margin: jax.Array  # [] int32, units the planner keeps between the agent and obstacles
