@@ -85,12 +85,13 @@ def main() -> None:
     }
 
     def rollout_fn(method: str):
-        ppo = PPO(env, config, parse_method(method))
+        ppo = PPO(env, config)
         state = jax.jit(ppo.init)(jax.random.PRNGKey(0), params)
+        code = parse_method(method).code()
 
         @jax.jit
         def rollout(state, key):
-            timestep, batch, stats = ppo.rollout(state.params, state.env, key, params)
+            timestep, batch, stats = ppo.rollout(state.params, state.env, key, params, code)
             return timestep, batch, stats
 
         return ppo, state, rollout

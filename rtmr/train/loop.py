@@ -76,7 +76,8 @@ class Trainer:
         self.config = validate(config)
         self.method = parse_method(config.method)
         self.env, self.base_params = build_env(config)
-        self.ppo = PPO(self.env, config, self.method)
+        self.method_code = self.method.code()  # an argument, not a constant: one program for all methods
+        self.ppo = PPO(self.env, config)
         self.trace_counts = {"init": 0, "iteration": 0, "start_stage": 0, "evaluate": 0}
         seeds = config.seed + np.arange(config.num_seeds)
         self.keys = jnp.stack([jax.random.PRNGKey(int(s)) for s in seeds])  # [S, 2]
@@ -94,7 +95,7 @@ class Trainer:
         ppo = self.ppo
         carry = config.curriculum.carry_optimizer
         self._init = jax.jit(counted("init", jax.vmap(ppo.init, in_axes=(0, None))))
-        self._iteration = jax.jit(counted("iteration", jax.vmap(ppo.iteration, in_axes=(0, None))))
+        self._iteration = jax.jit(counted("iteration", jax.vmap(ppo.iteration, in_axes=(0, None, None))))
         self._start_stage = jax.jit(
             counted("start_stage", jax.vmap(lambda s, p: ppo.start_stage(s, p, carry), in_axes=(0, None)))
         )
@@ -107,7 +108,7 @@ class Trainer:
         return jax.eval_shape(self._init, self.keys, self.base_params)
 
     def iteration(self, state: TrainState, delay: int):
-        return self._iteration(state, with_delay(self.base_params, delay))
+        return self._iteration(state, with_delay(self.base_params, delay), self.method_code)
 
     def start_stage(self, state: TrainState, delay: int) -> TrainState:
         return self._start_stage(state, with_delay(self.base_params, delay))
@@ -121,17 +122,18 @@ class Trainer:
         if (chunk, deterministic) not in self._evaluate:
             ppo = self.ppo
 
-            def one_seed(params, key, env_params):
-                act = lambda k, s, o: ppo.act(params, k, s, o, deterministic)  # noqa: E731
+            def one_seed(params, key, env_params, method):
+                act = lambda k, s, o: ppo.act(params, k, s, o, deterministic, method)  # noqa: E731
                 return evaluation.run_episodes(ppo.env, act, key, env_params, chunk, self.eval_steps)
 
-            fn = jax.vmap(one_seed, in_axes=(0, 0, None))
+            fn = jax.vmap(one_seed, in_axes=(0, 0, None, None))
             self._evaluate[chunk, deterministic] = jax.jit(counted_eval(self.trace_counts, fn))
         env_params = with_delay(self.base_params, delay)
         parts = []
         for i in range(-(-episodes // chunk)):
             keys = jax.vmap(lambda r: jax.random.fold_in(jax.random.fold_in(r, tag), i))(self.eval_roots)
-            parts.append(jax.device_get(self._evaluate[chunk, deterministic](state_params, keys, env_params)))
+            parts.append(jax.device_get(self._evaluate[chunk, deterministic](state_params, keys, env_params,
+                                                                             self.method_code)))
         per_episode = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :episodes] for k in parts[0]}
         out = {k: v.astype(np.float64).mean(axis=1) for k, v in per_episode.items() if k != "done"}
         out["finished"] = per_episode["done"].astype(np.float64).mean(axis=1)

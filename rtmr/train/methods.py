@@ -27,6 +27,12 @@ Training uses the same functions as evaluation: ``apply_method`` for the action 
 and ``learned_components`` for which parts of it the policy chose (PPO's log-probabilities count
 only those, ``rtmr.train.distribution``).
 
+**One compiled program for every method.** The functions below take either a ``Method`` or its
+traced form ``MethodCode`` (``method.code()``: the kind's index and N as int32 arrays) and compute
+every override, selecting by the code. The trainer passes the code as an argument of its jitted
+functions, so all methods and intervals share one compiled program (and one entry of the
+persistent compilation cache): a reproduction compiles once per environment, not once per method.
+
 The avoid rule reads the egocentric image with the agent at its centre (for the gridworlds the
 agent's centre is the corner shared by the four central pixels; for odd sizes the centre pixel).
 """
@@ -39,6 +45,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+from flax import struct
 
 from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP, ConfigError
 
@@ -68,13 +75,24 @@ class Method:
     def __str__(self) -> str:
         return f"{self.kind}-{self.interval}" if self.kind.startswith("fixed") else self.kind
 
-    @property
-    def overrides_control(self) -> bool:
-        return self.kind in ("freeze", "avoid")
+    def code(self) -> "MethodCode":
+        """The traced form: the kind's index in ``KINDS`` and N (0 for the unscheduled kinds)."""
+        return MethodCode(kind=jnp.int32(KINDS.index(self.kind)), interval=jnp.int32(self.interval))
 
-    @property
-    def overrides_plan(self) -> bool:
-        return self.kind.startswith("fixed")
+
+@struct.dataclass
+class MethodCode:
+    """A method as arrays, so that it can be an argument of a jitted function."""
+
+    kind: jax.Array  # [] int32, index into KINDS
+    interval: jax.Array  # [] int32, N of the fixed kinds, else 0
+
+
+def as_code(method: "Method | MethodCode | str") -> MethodCode:
+    """``MethodCode`` of a method in any of its forms."""
+    if isinstance(method, MethodCode):
+        return method
+    return parse_method(method).code()
 
 
 def parse_method(text: str | Method) -> Method:
@@ -123,20 +141,29 @@ def avoid_control(image: jax.Array) -> jax.Array:
     return jnp.where(none, STAY, away).astype(jnp.int32)
 
 
-def scheduled_request(method: Method, state: Any) -> jax.Array:
-    """The fixed methods' plan bit from the real-time state ([...] bool)."""
-    n = method.interval
-    if method.kind == "fixed-literal":
-        return state.t % n == 0
+def scheduled_request(method: Method | MethodCode | str, state: Any) -> jax.Array:
+    """The fixed methods' plan bit from the real-time state ([...] bool; meaningful for the fixed
+    kinds only)."""
+    code = as_code(method)
+    n = jnp.maximum(code.interval, 1)
+    literal = state.t % n == 0
     # First step of the episode, then N steps after each arrival (plan_age counts from delivery).
-    return (state.wait == 0) & ((state.t == 0) | (state.plan_age >= n))
+    after_arrival = (state.wait == 0) & ((state.t == 0) | (state.plan_age >= n))
+    return jnp.where(code.kind == KINDS.index("fixed-literal"), literal, after_arrival)
 
 
-def learned_components(method: Method | str, state: Any, observation: Any = None) -> tuple[jax.Array, jax.Array]:
+def _overrides(code: MethodCode) -> tuple[jax.Array, jax.Array]:
+    """(overrides the control while waiting, overrides the plan bit), [] bool each."""
+    control = (code.kind == KINDS.index("freeze")) | (code.kind == KINDS.index("avoid"))
+    plan = (code.kind == KINDS.index("fixed")) | (code.kind == KINDS.index("fixed-literal"))
+    return control, plan
+
+
+def learned_components(method: Method | MethodCode | str, state: Any, observation: Any = None) -> tuple[jax.Array, jax.Array]:
     """Which parts of the joint action the policy chose this step.
 
     Args:
-        method: the method.
+        method: the method (``Method``, its string form, or a traced ``MethodCode``).
         state: ``RealTimeState``, batched [...] or not.
         observation: unused today (part of the signature so a method may read it).
 
@@ -144,23 +171,20 @@ def learned_components(method: Method | str, state: Any, observation: Any = None
         (control_learned [...] bool, plan_learned [...] bool).
     """
     del observation
-    method = parse_method(method)
+    overrides_control, overrides_plan = _overrides(as_code(method))
     shape = jnp.shape(state.wait)
-    true = jnp.ones(shape, bool)
-    if method.overrides_control:
-        return state.wait == 0, true
-    if method.overrides_plan:
-        return true, jnp.zeros(shape, bool)
-    return true, true
+    control_learned = ~(overrides_control & (state.wait > 0))
+    plan_learned = jnp.broadcast_to(~overrides_plan, shape)
+    return control_learned, plan_learned
 
 
-def apply_method(method: Method | str, state: Any, observation: Any, action: jax.Array) -> jax.Array:
+def apply_method(method: Method | MethodCode | str, state: Any, observation: Any, action: jax.Array) -> jax.Array:
     """The executed joint action: ``action`` with the method's components overridden.
 
     Jittable; works on single environments and on batches (any matching leading dimensions).
 
     Args:
-        method: the method (``Method`` or its string form).
+        method: the method (``Method``, its string form, or a traced ``MethodCode``).
         state: ``RealTimeState`` [...].
         observation: ``RealTimeObservation`` [...] (``base`` [..., H, W, C]).
         action: [...] int32 joint action proposed by the policy.
@@ -168,15 +192,13 @@ def apply_method(method: Method | str, state: Any, observation: Any, action: jax
     Returns:
         [...] int32 joint action.
     """
-    method = parse_method(method)
+    code = as_code(method)
     action = jnp.asarray(action, jnp.int32)
     control = action % NUM_CONTROLS
     request = action // NUM_CONTROLS
     waiting = state.wait > 0
-    if method.kind == "freeze":
-        control = jnp.where(waiting, STAY, control)
-    elif method.kind == "avoid":
-        control = jnp.where(waiting, avoid_control(observation.base), control)
-    elif method.overrides_plan:
-        request = scheduled_request(method, state).astype(jnp.int32)
+    control = jnp.where(waiting & (code.kind == KINDS.index("freeze")), STAY, control)
+    control = jnp.where(waiting & (code.kind == KINDS.index("avoid")), avoid_control(observation.base), control)
+    _, overrides_plan = _overrides(code)
+    request = jnp.where(overrides_plan, scheduled_request(code, state).astype(jnp.int32), request)
     return (control + NUM_CONTROLS * request).astype(jnp.int32)

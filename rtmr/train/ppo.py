@@ -38,7 +38,7 @@ from flax import struct
 from rtmr.core.interface import TimeStep
 from rtmr.core.vector import VecEnv
 from rtmr.train import distribution
-from rtmr.train.methods import Method, apply_method, learned_components
+from rtmr.train.methods import MethodCode, apply_method, learned_components
 from rtmr.train.networks import make_network
 
 
@@ -172,15 +172,15 @@ def make_optimizer(ppo: Any) -> optax.GradientTransformation:
 
 
 class PPO:
-    """The static parts of training (environment, network, optimiser, method, hyperparameters) and
-    the pure functions over ``TrainState`` built from them. Jit them with ``jax.jit``; vmap them over
-    a leading seed axis for several seeds in one program."""
+    """The static parts of training (environment, network, optimiser, hyperparameters) and the pure
+    functions over ``TrainState`` built from them. Jit them with ``jax.jit``; vmap them over a
+    leading seed axis for several seeds in one program. The method is an argument
+    (``rtmr.train.methods.MethodCode``), so every method runs the same compiled program."""
 
-    def __init__(self, env: Any, config: Any, method: Method):
+    def __init__(self, env: Any, config: Any):
         self.env = env
         self.config = config
         self.ppo = config.ppo
-        self.method = method
         self.vec = VecEnv(env, config.ppo.num_envs)
         self.network = make_network(env.num_actions, config.network)
         self.optimizer = make_optimizer(config.ppo)
@@ -192,15 +192,16 @@ class PPO:
     def apply(self, params: Any, observation: Any) -> tuple[jax.Array, jax.Array]:
         return self.network.apply(params, observation)
 
-    def act(self, params: Any, key: jax.Array, state: Any, observation: Any, deterministic: bool) -> jax.Array:
+    def act(self, params: Any, key: jax.Array, state: Any, observation: Any, deterministic: bool,
+            method: MethodCode) -> jax.Array:
         """The executed joint action [B]: the policy's proposal with the method applied."""
         logits, _ = self.apply(params, observation)
         if deterministic:
-            cl, pl = learned_components(self.method, state, observation)
+            cl, pl = learned_components(method, state, observation)
             proposal = distribution.mode(logits, cl, pl)
         else:
             proposal = distribution.sample(key, logits)
-        return apply_method(self.method, state, observation, proposal)
+        return apply_method(method, state, observation, proposal)
 
     # --- state -----------------------------------------------------------------------------
 
@@ -227,9 +228,9 @@ class PPO:
 
     # --- one iteration ---------------------------------------------------------------------
 
-    def rollout(self, params: Any, timestep: TimeStep, key: jax.Array, env_params: Any):
+    def rollout(self, params: Any, timestep: TimeStep, key: jax.Array, env_params: Any, method: MethodCode):
         """``num_unrolls`` unrolls of T steps. Returns (timestep, Batch [S, T], episode stats)."""
-        vec, method = self.vec, self.method
+        vec = self.vec
         metric_names = sorted(timestep.metrics)
 
         def step(carry, key_step):
@@ -304,10 +305,11 @@ class PPO:
         )
         return params, opt_state, jax.tree.map(jnp.mean, metrics)
 
-    def iteration(self, state: TrainState, env_params: Any) -> tuple[TrainState, dict[str, jax.Array]]:
-        """One Brax training step: collect, then update. Pure; δ and the other env params are traced."""
+    def iteration(self, state: TrainState, env_params: Any, method: MethodCode) -> tuple[TrainState, dict[str, jax.Array]]:
+        """One Brax training step: collect, then update. Pure; δ, the other env params and the method
+        are traced."""
         key, key_rollout, key_update = jax.random.split(state.key, 3)
-        timestep, batch, stats = self.rollout(state.params, state.env, key_rollout, env_params)
+        timestep, batch, stats = self.rollout(state.params, state.env, key_rollout, env_params, method)
         params, opt_state, loss_metrics = self.update(state.params, state.opt_state, batch, key_update)
         episodes = stats.pop("episodes")
         reward = stats.pop("reward")

@@ -133,3 +133,36 @@ def test_fixed_variant_receives_one_plan_per_n_plus_delta_steps():
     # A plan requested at t arrives in the observation of t + δ + 1 (the wrapper's timeline), so
     # requests at t = 0, 31, 62, 93 and deliveries at t = 21, 52, 83.
     assert counts == {"plans_requested": 4, "plans_delivered": 3, "plans_discarded": 0}
+
+
+def test_every_method_runs_in_one_compiled_program():
+    """The method as a traced ``MethodCode`` argument: one trace serves every method, with the same
+    actions and learned parts as each method given on its own."""
+    traces = []
+
+    @jax.jit
+    def traced(code, fields, observation, action):
+        traces.append(1)  # once per trace
+        state = _State(*fields)
+        return apply_method(code, state, observation, action), learned_components(code, state)
+
+    rng = np.random.default_rng(0)
+    n = 64
+    fields = (rng.integers(0, 3, n), rng.integers(0, 50, n), rng.integers(0, 30, n))  # wait, t, plan_age
+    state = _State(*fields)
+    images = np.zeros((n, 8, 8, 5), np.uint8)
+    images[np.arange(n), rng.integers(0, 8, n), rng.integers(0, 8, n), 0] = 255
+    observation = _obs(images)
+    action = jnp.asarray(rng.integers(0, 10, n), jnp.int32)
+    methods = ["full", "freeze", "avoid", "fixed-10", "fixed-20", "fixed-literal-7"]
+    executed = set()
+    for m in methods:
+        got, (cl, pl) = traced(parse_method(m).code(), fields, observation, action)
+        want = apply_method(m, state, observation, action)
+        want_cl, want_pl = learned_components(m, state)
+        np.testing.assert_array_equal(got, want, err_msg=m)
+        np.testing.assert_array_equal(cl, want_cl, err_msg=m)
+        np.testing.assert_array_equal(pl, want_pl, err_msg=m)
+        executed.add(tuple(np.asarray(got).tolist()))
+    assert len(traces) == 1
+    assert len(executed) == len(methods)  # the methods really differ on these states

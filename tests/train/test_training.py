@@ -124,10 +124,11 @@ def test_rollout_records_what_the_method_left_to_the_policy(method):
 
     config = tiny_config(method=method)
     trainer = Trainer(config)
-    ppo = PPO(trainer.env, config, parse_method(method))
+    ppo = PPO(trainer.env, config)
     state = jax.tree.map(lambda x: x[0], trainer.init())
     params = trainer.base_params
-    _, batch, _ = jax.jit(ppo.rollout)(state.params, state.env, jax.random.PRNGKey(3), params)
+    code = parse_method(method).code()
+    _, batch, _ = jax.jit(ppo.rollout)(state.params, state.env, jax.random.PRNGKey(3), params, code)
     waiting = np.asarray(batch.observation.waiting)
     control = np.asarray(batch.action) % 5
     request = np.asarray(batch.action) // 5
