@@ -13,6 +13,7 @@ row 1 for the resets, so a Python loop over single environments can reproduce a 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import jax
@@ -60,3 +61,42 @@ class VecEnv:
             truncated=tr.truncated,
             metrics=metrics,
         )
+
+
+def run_first_episodes(env: Any, act: Callable[[jax.Array, Any, Any], jax.Array], key: jax.Array, env_params: Any, num_episodes: int, max_steps: int) -> dict[str, jax.Array]:
+    """Final metrics [E] of the first episode of each of ``num_episodes`` environments (pure; jit
+    it). Stops as soon as every first episode has ended. The trainer's evaluator and
+    ``rtmr.agents.measure`` run episodes with it.
+
+    Args:
+        env: the real-time environment.
+        act: ``act(key, states [E], observations [E]) -> joint actions [E]`` (any method applied).
+        key: randomness for the episodes and the policy.
+        env_params: params (δ as evaluated).
+        num_episodes: E (static).
+        max_steps: most steps per episode (static).
+
+    Returns:
+        name -> [E] float32 metrics, plus ``done`` [E] bool (False for an episode cut at max_steps).
+    """
+    vec = VecEnv(env, num_episodes)
+    key_reset, key_run = jax.random.split(key)
+    ts = vec.reset(key_reset, env_params)
+    final = jax.tree.map(jnp.zeros_like, ts.metrics)
+    finished = jnp.zeros((num_episodes,), bool)
+
+    def cond(carry):
+        _, finished, _, t, _ = carry
+        return (t < max_steps) & ~jnp.all(finished)
+
+    def body(carry):
+        ts, finished, final, t, key = carry
+        key, key_act, key_env = jax.random.split(key, 3)
+        action = act(key_act, ts.state, ts.observation)
+        nxt = vec.step(key_env, ts.state, action, env_params)
+        ended = nxt.done & ~finished
+        final = jax.tree.map(lambda m, f: jnp.where(ended, m, f), nxt.metrics, final)
+        return nxt, finished | ended, final, t + 1, key
+
+    _, finished, final, _, _ = jax.lax.while_loop(cond, body, (ts, finished, final, jnp.int32(0), key_run))
+    return {**final, "done": finished}

@@ -5,6 +5,7 @@ Layout of the output folder::
     OUT/
       <env>/<method>/seed<k>/        a training run folder (rtmr train) + its evaluation JSON
       <env>/table.md, table.csv      the paper's Table 1 (Warehouse) or 2 (Evade) layout
+      <env>/runs.csv                 one row per (method, seed): the numbers the table aggregates
       <env>/metrics.png              the three metrics per method with 95% intervals
       <env>/learning_curves.png      evaluation success rate over training, band over seeds
       tables.md                      both tables, with the command, preset, seeds and machine
@@ -136,7 +137,7 @@ def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], de
                 path = evaluation_path(folder, delay, episodes, deterministic)
                 if path.exists():
                     body = json.loads(path.read_text())
-                    results[env].setdefault(method, []).extend(s["summary"] for s in body["seeds"])
+                    results[env].setdefault(method, []).extend({**s["summary"], "seed": s["seed"]} for s in body["seeds"])
                 # A stage's closing and the next stage's opening evaluation share a step: keep the later.
                 by_step = {r["step"]: r["eval/success"] for r in read_records(folder)
                            if r.get("kind") == "eval" and "eval/success" in r}
@@ -161,7 +162,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
                   preset_name: str, command: str) -> dict[str, Any]:
     """Tables (Markdown, CSV) and figures from whatever evaluations exist."""
     from rtmr.eval.runs import machine
-    from rtmr.eval.tables import csv_table, markdown_table
+    from rtmr.eval.tables import csv_table, markdown_table, runs_csv
     from rtmr.train.checkpoint import atomic_write
     from rtmr.viz.plots import plot_learning_curves, plot_metrics
 
@@ -185,6 +186,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         folder.mkdir(parents=True, exist_ok=True)
         atomic_write(folder / "table.md", md.encode())
         atomic_write(folder / "table.csv", csv_table(env, results[env]).encode())
+        atomic_write(folder / "runs.csv", runs_csv(env, results[env]).encode())
         subtitle = f"preset {preset_name}, {episodes} episodes/seed, δ = {delay}"
         plot_metrics(env, results[env], str(folder / "metrics.png"), subtitle=subtitle)
         if curves[env]:

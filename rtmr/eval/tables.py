@@ -90,3 +90,20 @@ def csv_table(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) ->
         row += [f"{v:.2f}" for v in paper] if paper else [""] * (2 * len(COLUMNS))
         writer.writerow(row)
     return out.getvalue()
+
+
+#: The per-run columns of ``runs_csv``: every number of a run's evaluation summary.
+RUN_COLUMNS = ("success_rate", "collision_rate", "timeout_rate", "plans_per_episode", "plans_delivered_per_episode",
+               "plans_discarded_per_episode", "mean_length", "episodes")
+
+
+def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> str:
+    """One row per (method, seed): the numbers the table aggregates, for checking it by hand."""
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["env", "method", "seed", *RUN_COLUMNS])
+    for method in method_order(list(results)):
+        for summary in sorted(results[method], key=lambda s: s.get("seed", 0)):
+            writer.writerow([env, method, summary.get("seed", ""),
+                             *(f"{float(summary[k]):.6g}" if k in summary else "" for k in RUN_COLUMNS)])
+    return out.getvalue()

@@ -26,6 +26,7 @@ import numpy as np
 import rtmr
 from rtmr.core import delays
 from rtmr.core.interface import ConfigError
+from rtmr.core.vector import run_first_episodes
 from rtmr.train import checkpoint as ckpt
 from rtmr.train import evaluation
 from rtmr.train.config import (
@@ -124,7 +125,7 @@ class Trainer:
 
             def one_seed(params, key, env_params, method):
                 act = lambda k, s, o: ppo.act(params, k, s, o, deterministic, method)  # noqa: E731
-                return evaluation.run_episodes(ppo.env, act, key, env_params, chunk, self.eval_steps)
+                return run_first_episodes(ppo.env, act, key, env_params, chunk, self.eval_steps)
 
             fn = jax.vmap(one_seed, in_axes=(0, 0, None, None))
             self._evaluate[chunk, deterministic] = jax.jit(counted_eval(self.trace_counts, fn))

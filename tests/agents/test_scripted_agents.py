@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import rtmr
-from rtmr.agents.measure import policy_fn, run_first_episodes
+from rtmr.agents.measure import policy_fn
+from rtmr.core.vector import run_first_episodes
 from rtmr.agents.scripted import heuristic_policy, random_policy
 from rtmr.core.interface import STAY
 
@@ -50,8 +51,9 @@ def test_heuristic_beats_random_at_delay_2():
     def both(keys, states, obs):  # first half random, second half heuristic: one compilation
         return jnp.where(jnp.arange(2 * b) < b, rand(keys, states, obs), heur(keys, states, obs))
 
-    out = jax.device_get(jax.jit(lambda k: run_first_episodes(env, params, both, 2 * b, 250, k))(jax.random.key(0)))
-    assert out["ended"].all()
+    act = lambda key, states, obs: both(jax.random.split(key, 2 * b), states, obs)  # noqa: E731
+    out = jax.device_get(jax.jit(lambda k: run_first_episodes(env, act, k, params, 2 * b, 250))(jax.random.key(0)))
+    assert out["done"].all()
     random_success, heuristic_success = out["success"][:b].mean(), out["success"][b:].mean()
     assert heuristic_success >= random_success + 0.2
     assert 1.0 <= out["plans_requested"][b:].mean() <= 20

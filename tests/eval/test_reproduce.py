@@ -44,6 +44,8 @@ def test_smoke_reproduction_of_both_environments_all_methods_two_seeds_and_its_r
         rows = (out / env / "table.csv").read_text().splitlines()
         assert len(rows) == 1 + len(ALL)
         assert all(r.split(",")[2] == "2" for r in rows[1:])
+        runs = (out / env / "runs.csv").read_text().splitlines()
+        assert len(runs) == 1 + 2 * len(ALL) and {r.split(",")[2] for r in runs[1:]} == {"0", "1"}
         for figure in ("metrics.png", "learning_curves.png"):
             assert (out / env / figure).stat().st_size > 10_000
     assert "### Warehouse" in (out / "tables.md").read_text() and "### Evade" in (out / "tables.md").read_text()

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rtmr.train import evaluation
+from rtmr.core.vector import run_first_episodes
 from rtmr.train.config import CurriculumConfig, EnvConfig, EvalConfig, NetworkConfig, PPOConfig, Stage, TrainConfig
 from rtmr.train.loop import build_env, train_run, with_delay
 
@@ -23,7 +23,7 @@ def _random_policy_success(config, episodes=256):
     def act(key, state, observation):
         return jax.random.randint(key, state.wait.shape, 0, env.num_actions)
 
-    per = jax.jit(lambda k: evaluation.run_episodes(env, act, k, params, episodes, HORIZON + 1))(jax.random.PRNGKey(7))
+    per = jax.jit(lambda k: run_first_episodes(env, act, k, params, episodes, HORIZON + 1))(jax.random.PRNGKey(7))
     return float(jnp.mean(per["success"])), float(jnp.mean(per["length"]))
 
 
