@@ -198,7 +198,14 @@ def apply_method(method: Method | MethodCode | str, state: Any, observation: Any
     request = action // NUM_CONTROLS
     waiting = state.wait > 0
     control = jnp.where(waiting & (code.kind == KINDS.index("freeze")), STAY, control)
-    control = jnp.where(waiting & (code.kind == KINDS.index("avoid")), avoid_control(observation.base), control)
+    # The avoid rule reads the whole image: run it only for avoid (a real branch while the code is
+    # one method for the whole batch, as in the trainer; a select if methods are vmapped).
+    control = jax.lax.cond(
+        code.kind == KINDS.index("avoid"),
+        lambda c: jnp.where(waiting, avoid_control(observation.base), c),
+        lambda c: c,
+        control,
+    )
     _, overrides_plan = _overrides(code)
     request = jnp.where(overrides_plan, scheduled_request(code, state).astype(jnp.int32), request)
     return (control + NUM_CONTROLS * request).astype(jnp.int32)
