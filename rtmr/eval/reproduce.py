@@ -210,6 +210,7 @@ def reproduce(
     eval_batch: int = 512,
     first_seed: int = 0,
     progress: bool = True,
+    tables_only: bool = False,
 ) -> None:
     """Train, evaluate and tabulate every method for every seed; resumable.
 
@@ -225,6 +226,8 @@ def reproduce(
         eval_batch: evaluation episodes run together.
         first_seed: the first seed.
         progress: show the trainer's progress bar.
+        tables_only: train and evaluate nothing; write the tables and figures from the evaluations
+            already in ``out`` (a partial reproduction, e.g. while another process is still training).
     """
     from rtmr.eval.runs import evaluate_run, evaluation_path, parse_delay
     from rtmr.train.presets import PRESETS
@@ -257,12 +260,15 @@ def reproduce(
         f"{len(specs) - len(pending)} already evaluated, {len(to_train)} to train "
         f"({total:,} environment steps), then {len(pending)} evaluations of {episodes} episodes at δ = {delay}."
     )
-    if to_train:
+    if to_train and not tables_only:
         print(
             f"estimated training time: about {_hours(total / sps)} at ~{sps:,.0f} steps/s "
             f"({'measured on earlier runs here' if measured else 'assumed for a 2-core CPU'})."
             + (" The paper preset is 5×10^7 steps per run: hours per run on a CPU." if preset == "paper" else "")
         )
+    if tables_only:
+        print(f"tables only: {len(pending)} of {len(specs)} runs are not evaluated yet and are left out.")
+        pending = []
     started = time.monotonic()
     trained_steps = 0
     for i, spec in enumerate(pending, 1):

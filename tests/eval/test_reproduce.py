@@ -99,3 +99,25 @@ def test_bad_arguments_are_refused_with_their_names(tmp_path):
     assert RunSpec("evade", "full", 3).folder(Path("x")) == Path("x/evade/full/seed3")
     missing = rtmr_cli("evaluate", str(tmp_path / "no_such_run"), timeout=120)
     assert missing.returncode != 0 and "no such folder" in missing.stderr
+
+
+def test_tables_only_tabulates_what_is_evaluated_and_trains_nothing(tmp_path):
+    from rtmr.eval.reproduce import reproduce
+
+    out = tmp_path / "partial"
+    rates = {("full", 0): 0.5, ("full", 1): 0.7, ("freeze", 0): 0.25}
+    for (method, seed), success in rates.items():
+        folder = out / "warehouse" / method / f"seed{seed}"
+        folder.mkdir(parents=True)
+        summary = {"episodes": 16, "success_rate": success, "collision_rate": 1 - success, "timeout_rate": 0.0,
+                   "plans_per_episode": 2.0, "plans_delivered_per_episode": 2.0,
+                   "plans_discarded_per_episode": 0.0, "mean_length": 50.0, "mean_return": 0.0}
+        body = {"seeds": [{"seed": seed, "summary": summary}]}
+        evaluation_path(folder, "20", 16).write_text(json.dumps(body))
+    reproduce(env="warehouse", preset="smoke", seeds=2, methods="full,freeze", out=str(out), tables_only=True)
+    assert not list(out.glob("*/*/seed*/config.json"))  # nothing was trained
+    runs = (out / "warehouse" / "runs.csv").read_text().splitlines()
+    assert len(runs) == 1 + 3
+    table = (out / "warehouse" / "table.md").read_text()
+    assert "| Full Method | 60.00 ± " in table and "| Freeze While Planning | 25.00% |" in table
+    assert "1/2 per method" in table
