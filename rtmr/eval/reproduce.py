@@ -135,9 +135,10 @@ def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], de
             for seed in seeds:
                 folder = RunSpec(env, method, seed).folder(out)
                 path = evaluation_path(folder, delay, episodes, deterministic)
-                if path.exists():
-                    body = json.loads(path.read_text())
-                    results[env].setdefault(method, []).extend({**s["summary"], "seed": s["seed"]} for s in body["seeds"])
+                if not path.exists():
+                    continue  # not evaluated yet (still training): in neither the table nor the curves
+                body = json.loads(path.read_text())
+                results[env].setdefault(method, []).extend({**s["summary"], "seed": s["seed"]} for s in body["seeds"])
                 # A stage's closing and the next stage's opening evaluation share a step: keep the later.
                 by_step = {r["step"]: r["eval/success"] for r in read_records(folder)
                            if r.get("kind") == "eval" and "eval/success" in r}

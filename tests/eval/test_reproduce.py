@@ -83,7 +83,9 @@ def test_evaluate_a_smoke_checkpoint_rates_add_up_and_plans_match_the_episode_lo
     stochastic = rtmr_cli("evaluate", str(run), "--episodes", "8", "--delay", "uniform:10:30", "--batch", "8",
                           "--stochastic")
     assert stochastic.returncode == 0, stochastic.stderr[-3000:]
-    assert json.loads(evaluation_path(run, "uniform:10:30", 8).read_text())["delay"].startswith("categorical(10:")
+    sampled = json.loads(evaluation_path(run, "uniform:10:30", 8, deterministic=False).read_text())
+    assert sampled["delay"].startswith("categorical(10:") and sampled["deterministic"] is False
+    assert not evaluation_path(run, "uniform:10:30", 8).exists()  # a sampled evaluation has its own file
 
 
 def test_bad_arguments_are_refused_with_their_names(tmp_path):
