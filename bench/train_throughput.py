@@ -70,7 +70,7 @@ def main() -> None:
         network = dataclasses.replace(network, shared=False)
     ppo_config = config.ppo if args.num_envs is None else dataclasses.replace(config.ppo, num_envs=args.num_envs)
     config = dataclasses.replace(
-        config, env=resolve_env(config.env, config.ppo.discounting), network=network, ppo=ppo_config, method=args.method
+        config, env=resolve_env(config.env), network=network, ppo=ppo_config, method=args.method
     )
     assert isinstance(config, TrainConfig) and isinstance(config.ppo, PPOConfig) and isinstance(network, NetworkConfig)
     env, params = build_env(config)
