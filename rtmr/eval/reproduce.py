@@ -251,6 +251,11 @@ def reproduce(
     specs = [RunSpec(e, m, s) for e in env_names for m in method_names for s in seed_list]
     deterministic = deterministic_eval(preset)
     pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes, deterministic).exists()]
+    if tables_only:
+        print(f"tables only: {len(pending)} of {len(specs)} runs are not evaluated yet and are left out.")
+        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+        print(f"tables and figures written under {root}")
+        return
     to_train = [s for s in pending if not (s.folder(root) / TRAINED).exists()]
     steps = {s: _steps_per_run(preset, s.env, s.method) for s in to_train}
     measured = _measured_sps(root)
@@ -261,15 +266,12 @@ def reproduce(
         f"{len(specs) - len(pending)} already evaluated, {len(to_train)} to train "
         f"({total:,} environment steps), then {len(pending)} evaluations of {episodes} episodes at δ = {delay}."
     )
-    if to_train and not tables_only:
+    if to_train:
         print(
             f"estimated training time: about {_hours(total / sps)} at ~{sps:,.0f} steps/s "
             f"({'measured on earlier runs here' if measured else 'assumed for a 2-core CPU'})."
             + (" The paper preset is 5×10^7 steps per run: hours per run on a CPU." if preset == "paper" else "")
         )
-    if tables_only:
-        print(f"tables only: {len(pending)} of {len(specs)} runs are not evaluated yet and are left out.")
-        pending = []
     started = time.monotonic()
     trained_steps = 0
     for i, spec in enumerate(pending, 1):

@@ -1,6 +1,7 @@
 """Evaluation during and right after training: E fresh episodes, each run to its end.
 
-The trainer's own light evaluator (episodes run by ``rtmr.core.vector.run_first_episodes``; Brax's ``Evaluator`` in spirit: ``num_eval_envs`` episodes, one
+The trainer's own light evaluator (episodes run by ``rtmr.core.vector.run_first_episodes``;
+Brax's ``Evaluator`` in spirit: ``num_eval_envs`` episodes, one
 per environment, deterministic actions by default). It stops as soon as every episode has ended,
 and reads each episode's metrics on the step it ended (``TimeStep.metrics``). Keys come from the
 caller, derived from the run's seed and the evaluation's position, never from the training key,
