@@ -12,7 +12,7 @@ import inspect
 from collections.abc import Callable
 from typing import Any
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv, RealTimeParams, make_params
 
 _REGISTRY: dict[str, Callable[[], type]] = {}

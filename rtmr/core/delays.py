@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from rtmr.core.interface import ConfigError, require
+from rtmr.core.validation import ConfigError, is_int, require
 
 
 @struct.dataclass
@@ -83,5 +83,4 @@ def as_distribution(delay: int | DelayDistribution) -> DelayDistribution:
 
 def _check_delays(values: Sequence[int], field: str) -> None:
     for v in values:
-        ok = isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1
-        require(ok, field, v, "an integer number of steps >= 1")
+        require(is_int(v) and v >= 1, field, v, "an integer number of steps >= 1")

@@ -125,13 +125,3 @@ class Environment(Generic[State, Params]):
             truncated=tr.truncated,
             metrics=self.metrics(tr.state),
         )
-
-
-class ConfigError(ValueError):
-    """A configuration value is out of range, unknown or inconsistent."""
-
-
-def require(ok: bool, field: str, value: Any, allowed: str) -> None:
-    """Raise ``ConfigError`` naming ``field``, its ``value`` and what is allowed, unless ``ok``."""
-    if not ok:
-        raise ConfigError(f"{field}={value!r} is not allowed: {field} must be {allowed}")

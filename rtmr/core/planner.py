@@ -19,7 +19,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from rtmr.core.interface import require
+from rtmr.core.validation import is_int, require
 
 # Neighbour offsets (dx, dy), in the order the back-trace prefers them.
 _NEIGHBOURS = ((1, 0), (-1, 0), (0, 1), (0, -1))
@@ -54,7 +54,7 @@ def empty_plan(capacity: int) -> Plan:
 
 def check_capacity(capacity: int) -> None:
     require(
-        isinstance(capacity, int) and capacity >= 2,
+        is_int(capacity) and capacity >= 2,
         "plan_capacity",
         capacity,
         "an integer >= 2 (a plan holds at least its start and its end)",

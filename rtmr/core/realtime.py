@@ -34,7 +34,8 @@ from flax import struct
 
 from rtmr.core import delays as delays_lib
 from rtmr.core.batching import map_where
-from rtmr.core.interface import Environment, Transition, require
+from rtmr.core.interface import Environment, Transition
+from rtmr.core.validation import check_int, check_number, require
 from rtmr.core.planner import Plan
 
 
@@ -119,7 +120,7 @@ class RealTimeEnv(Environment):
             plan_chunk: in batched steps, how many plans are computed together per loop
                 iteration of the compacted delivery (static; any number of deliveries works).
         """
-        require(isinstance(plan_chunk, int) and plan_chunk >= 1, "plan_chunk", plan_chunk, "an integer >= 1")
+        check_int("plan_chunk", plan_chunk, 1)
         self.env = env
         self.n_control = env.num_actions
         self.num_actions = 2 * env.num_actions
@@ -227,10 +228,5 @@ class RealTimeEnv(Environment):
 def make_params(env_params: Any, delay: int | delays_lib.DelayDistribution, plan_cost: float) -> RealTimeParams:
     """Validated ``RealTimeParams``: δ >= 1 (or a distribution of such), r^p >= 0."""
     distribution = delays_lib.as_distribution(delay)
-    require(
-        isinstance(plan_cost, (int, float)) and not isinstance(plan_cost, bool) and plan_cost >= 0,
-        "plan_cost",
-        plan_cost,
-        "a number >= 0",
-    )
+    check_number("plan_cost", plan_cost, 0.0)
     return RealTimeParams(env=env_params, delay=distribution, plan_cost=jnp.float32(plan_cost))

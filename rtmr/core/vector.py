@@ -20,15 +20,16 @@ import jax
 import jax.numpy as jnp
 
 from rtmr.core.batching import map_where
-from rtmr.core.interface import Environment, TimeStep, require
+from rtmr.core.interface import Environment, TimeStep
+from rtmr.core.validation import check_int
 
 
 class VecEnv:
     """B copies of ``env`` sharing ``params``; every array in its states has a leading [B]."""
 
     def __init__(self, env: Environment, num_envs: int, reset_chunk: int = 8):
-        require(isinstance(num_envs, int) and num_envs >= 1, "num_envs", num_envs, "an integer >= 1")
-        require(isinstance(reset_chunk, int) and reset_chunk >= 1, "reset_chunk", reset_chunk, "an integer >= 1")
+        check_int("num_envs", num_envs, 1)
+        check_int("reset_chunk", reset_chunk, 1)
         self.env = env
         self.num_envs = num_envs
         self.reset_chunk = reset_chunk

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 
 ENVS = {"warehouse": "Warehouse-v0", "evade": "Evade-v0"}
 DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "paper": 2048}

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core import delays as delays_lib
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 
 
 def parse_delay(text: str | int) -> delays_lib.DelayDistribution:

@@ -39,7 +39,7 @@ import msgpack
 import numpy as np
 from flax import serialization
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.train import distribution
 from rtmr.train.config import TrainConfig, from_json
 from rtmr.train.methods import Method, parse_method

@@ -19,7 +19,7 @@ from typing import Annotated, Any, Literal
 
 import tyro
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.train.config import EvalConfig, NetworkConfig, PPOConfig, Stage
 
 

@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from rtmr.core.interface import ConfigError, require
+from rtmr.core.validation import ConfigError, require
 
 
 @dataclasses.dataclass(frozen=True)

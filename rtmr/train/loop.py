@@ -25,7 +25,7 @@ import numpy as np
 
 import rtmr
 from rtmr.core import delays
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.core.vector import run_first_episodes
 from rtmr.train import checkpoint as ckpt
 from rtmr.train import evaluation

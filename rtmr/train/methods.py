@@ -47,7 +47,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP, ConfigError
+from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP
+from rtmr.core.validation import ConfigError
 
 KINDS = ("full", "freeze", "avoid", "fixed", "fixed-literal")
 #: The forms ``parse_method`` accepts, for error messages and the command line.

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.train.config import (
     CurriculumConfig,
     EnvConfig,

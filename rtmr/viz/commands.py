@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 
 POLICIES = ("random", "heuristic")
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from rtmr.core import delays
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 
 
 def test_fixed_always_draws_its_value():

@@ -6,7 +6,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.core.planner import empty_plan, grid_shortest_path
 
 

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 import rtmr
 from rtmr.core import delays
-from rtmr.core.interface import ConfigError, DOWN, RIGHT, STAY
+from rtmr.core.interface import DOWN, RIGHT, STAY
+from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv
 from rtmr.core.vector import VecEnv
 from rtmr.envs.toy_maze import OPEN_ROOM, ToyMaze

@@ -8,7 +8,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rtmr.core.interface import LEFT, RIGHT, STAY, ConfigError
+from rtmr.core.interface import LEFT, RIGHT, STAY
+from rtmr.core.validation import ConfigError
 from rtmr.core.vector import VecEnv
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse import Warehouse

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import rtmr
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse import Warehouse
 

@@ -9,7 +9,7 @@ import pytest
 
 from rtmr.eval.reproduce import RunSpec, parse_envs, parse_methods
 from rtmr.eval.runs import evaluation_path, parse_delay
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 
 ALL = ["freeze", "avoid", "fixed-10", "fixed-20", "fixed-40", "fixed-80", "full"]
 

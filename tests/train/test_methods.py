@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import rtmr
-from rtmr.core.interface import DOWN, LEFT, RIGHT, STAY, UP, ConfigError
+from rtmr.core.interface import DOWN, LEFT, RIGHT, STAY, UP
+from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeObservation
 from rtmr.train.methods import Method, apply_method, avoid_control, learned_components, parse_method
 

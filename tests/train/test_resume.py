@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.train import checkpoint as ckpt
 from rtmr.train.commands import Overrides, build_config, train
 from rtmr.train.loop import train_run

@@ -9,7 +9,7 @@ import jax
 import numpy as np
 import pytest
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.train.checkpoint import load_policy, make_act, make_env
 from rtmr.train.config import Stage, stage_plans, validate
 from rtmr.train.loop import Trainer, train_run

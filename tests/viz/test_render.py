@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 import rtmr
-from rtmr.core.interface import ConfigError
+from rtmr.core.validation import ConfigError
 from rtmr.viz import commands, viewer
 
 

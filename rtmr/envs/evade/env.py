@@ -21,7 +21,7 @@ from rtmr.envs.gridworld.env import GridWorld, check_float, check_int, pick_clea
 from rtmr.envs.gridworld.geometry import CELL
 from rtmr.envs.gridworld.motion import Burst
 from rtmr.envs.gridworld.types import GridWorldParams, GridWorldState
-from rtmr.core.interface import require
+from rtmr.core.validation import require
 
 #: blob radius, world units (Table 4)
 BLOB_RADIUS = 6.0

@@ -36,7 +36,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from rtmr.core import raster
-from rtmr.core.interface import MOVES, NUM_CONTROLS, Transition, require
+from rtmr.core.interface import MOVES, NUM_CONTROLS, Transition
+from rtmr.core import validation
+from rtmr.core.validation import require
 from rtmr.core.planner import Plan, check_capacity, empty_plan, grid_shortest_path
 from rtmr.core.realtime import PlanningEnvironment
 from rtmr.envs.gridworld import geometry, motion, observation
@@ -78,12 +80,12 @@ class GridWorld(PlanningEnvironment):
             plan_resolution: planner lattice spacing in units, 2 or 4 (static).
             start_candidates: candidates drawn per start position at reset (static).
         """
-        require(isinstance(num_obstacles, int) and num_obstacles >= 0, "num_obstacles", num_obstacles, "an integer >= 0")
-        require(isinstance(view_size, int) and view_size >= 4 and view_size % 2 == 0, "view_size", view_size,
+        validation.check_int("num_obstacles", num_obstacles, 0)
+        require(validation.is_int(view_size) and view_size >= 4 and view_size % 2 == 0, "view_size", view_size,
                 "an even integer >= 4 (pixels)")
         check_capacity(plan_capacity)
         require(plan_resolution in (2, 4), "plan_resolution", plan_resolution, "2 or 4 (units per planner node)")
-        require(isinstance(start_candidates, int) and start_candidates >= 1, "start_candidates", start_candidates,
+        require(validation.is_int(start_candidates) and start_candidates >= 1, "start_candidates", start_candidates,
                 "an integer >= 1")
         self.walls = np.asarray(walls, bool)  # [H_cells, W_cells]
         self.num_obstacles = num_obstacles
@@ -306,26 +308,16 @@ def pick_clear(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) ->
     return jax.vmap(pick_far, in_axes=(0, None, None))(candidates, anchor, distance)
 
 
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-
-
 def check_int(field: str, value: Any, low: int, high: int | None = None) -> jax.Array:
     """Validate an integer setting in ``[low, high]``; returns it as a [] int32 array."""
-    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
-    require(_is_int(value) and value >= low and (high is None or value <= high), field, value, allowed)
-    return jnp.int32(value)
+    return jnp.int32(validation.check_int(field, value, low, high))
 
 
 def check_float(field: str, value: Any, low: float, high: float) -> jax.Array:
     """Validate a number in ``[low, high]``; [] float32."""
-    ok = _is_number(value) and low <= value <= high
-    require(bool(ok), field, value, f"a number in [{low}, {high}]")
-    return jnp.float32(value)
+    low_ = None if low == float("-inf") else low
+    high_ = None if high == float("inf") else high
+    return jnp.float32(validation.check_number(field, value, low_, high_))
 
 
 def shared_params(

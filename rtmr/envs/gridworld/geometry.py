@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rtmr.core.interface import require
+from rtmr.core.validation import require
 
 #: world units per wall cell, per observation pixel and per planner node
 CELL = 2

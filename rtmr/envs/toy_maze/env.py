@@ -14,7 +14,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from rtmr.core.interface import MOVES, NUM_CONTROLS, Transition, require
+from rtmr.core.interface import MOVES, NUM_CONTROLS, Transition
+from rtmr.core.validation import check_int, require
 from rtmr.core.planner import Plan, empty_plan, grid_shortest_path
 from rtmr.core.realtime import PlanningEnvironment
 
@@ -76,7 +77,7 @@ class ToyMaze(PlanningEnvironment):
         empty_plan(plan_capacity)  # validates the capacity
 
     def default_params(self, horizon: int = 100) -> ToyMazeParams:
-        require(isinstance(horizon, int) and horizon >= 1, "horizon", horizon, "an integer >= 1")
+        check_int("horizon", horizon, 1)
         return ToyMazeParams(horizon=jnp.int32(horizon))
 
     def init(self, key, params):

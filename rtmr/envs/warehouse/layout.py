@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.csgraph
 
-from rtmr.core.interface import require
+from rtmr.core.validation import require
 from rtmr.envs.gridworld import geometry
 from rtmr.envs.gridworld.geometry import CELL
 

@@ -1,0 +1,70 @@
+"""Checks for user-given settings, one set for the whole package.
+
+Every refusal is a ``ConfigError`` whose message names the field, the value and what is allowed:
+``horizon=0 is not allowed: horizon must be an integer >= 1``. Integers include numpy integers and
+exclude ``bool``; numbers are finite reals (numpy scalars included, ``bool`` excluded).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+class ConfigError(ValueError):
+    """A configuration value is out of range, unknown or inconsistent."""
+
+
+def require(ok: bool, field: str, value: Any, allowed: str) -> None:
+    """Raise ``ConfigError`` naming ``field``, its ``value`` and what is allowed, unless ``ok``."""
+    if not ok:
+        raise ConfigError(f"{field}={value!r} is not allowed: {field} must be {allowed}")
+
+
+def is_int(value: Any) -> bool:
+    """A Python or numpy integer, not a ``bool``."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def is_number(value: Any) -> bool:
+    """A finite Python or numpy real number, not a ``bool``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        return False
+    return math.isfinite(float(value))
+
+
+def check_int(field: str, value: Any, low: int, high: int | None = None) -> int:
+    """``value`` as an ``int`` if it is an integer in ``[low, high]`` (``high=None``: no upper bound)."""
+    allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
+    require(is_int(value) and value >= low and (high is None or value <= high), field, value, allowed)
+    return int(value)
+
+
+def check_number(
+    field: str,
+    value: Any,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """``value`` as a ``float`` if it is a finite number within the bounds (``None``: unbounded;
+    ``*_open``: the bound itself is excluded)."""
+    ok = is_number(value)
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if ok and high is not None:
+        ok = value < high if high_open else value <= high
+    if low is not None and high is not None:
+        allowed = f"a number in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    elif low is not None:
+        allowed = f"a number {'>' if low_open else '>='} {low}"
+    elif high is not None:
+        allowed = f"a number {'<' if high_open else '<='} {high}"
+    else:
+        allowed = "a finite number"
+    require(bool(ok), field, value, allowed)
+    return float(value)
