@@ -241,7 +241,7 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
         position = (int(meta["stage"]), int(meta["stage_iteration"]))
         train_seconds = float(meta.get("train_seconds", 0.0))
     done_steps = (sum(p.iterations for p in plans[: position[0]]) + position[1]) * spi
-    records = Records(out, config.num_seeds, options.tensorboard, resume_step=done_steps if resume else None)
+    records = Records(out, [config.seed + i for i in range(config.num_seeds)], options.tensorboard, resume_step=done_steps if resume else None)
     progress = Progress(total_steps, done_steps, options.progress)
     if records.tb_missing:
         progress.log("tensorboardX is not installed: no TensorBoard event files (pip install tensorboardX)")

@@ -3,7 +3,7 @@
 Every record is a flat dict with ``kind`` (``train``, ``eval``, ``stage``), ``step`` (environment
 steps trained on), ``stage``, ``delay``, ``seed`` and the metrics. All go to ``metrics.jsonl``;
 ``train`` and ``eval`` records also go to ``train.csv`` and ``eval.csv`` (one row per seed), and
-scalars to TensorBoard event files under ``tb/seed<k>/`` when tensorboardX is installed.
+scalars to TensorBoard event files under ``tb/seed<k>/`` (k the seed's value) when tensorboardX is installed.
 
 On resumption, records newer than the checkpoint (written after it, before the interruption) are
 dropped so that the files read as one uninterrupted run; TensorBoard is told the same through
@@ -48,9 +48,16 @@ def read_records(run_dir: Path) -> list[dict[str, Any]]:
 class Records:
     """Appends records to the run folder's files."""
 
-    def __init__(self, run_dir: Path, num_seeds: int, tensorboard: bool, resume_step: int | None = None):
+    def __init__(self, run_dir: Path, seeds: list[int], tensorboard: bool, resume_step: int | None = None):
+        """
+        Args:
+            run_dir: the run folder.
+            seeds: the run's seed values, in order (records carry a ``seed`` field with one of them).
+            tensorboard: also write TensorBoard event files, one folder per seed value.
+            resume_step: drop records after this step (a resumed run), or None for a new run.
+        """
         self.run_dir = Path(run_dir)
-        self.num_seeds = num_seeds
+        self.seeds = list(seeds)
         self.columns: dict[str, list[str]] = {}
         if resume_step is not None:
             self._truncate(resume_step)
@@ -87,10 +94,9 @@ class Records:
             from tensorboardX import SummaryWriter
         except ImportError:
             return None
-        return [
-            SummaryWriter(str(self.run_dir / "tb" / f"seed{i}"), purge_step=resume_step)
-            for i in range(self.num_seeds)
-        ]
+        return {
+            seed: SummaryWriter(str(self.run_dir / "tb" / f"seed{seed}"), purge_step=resume_step) for seed in self.seeds
+        }
 
     def write(self, record: dict[str, Any]) -> None:
         record = {k: _clean(v) for k, v in record.items()}
@@ -105,7 +111,7 @@ class Records:
             csv.DictWriter(f, self.columns[kind], extrasaction="ignore").writerow(record)
             f.flush()
         if self.tb is not None and kind in CSV_KINDS:
-            writer = self.tb[int(record.get("seed", 0))]
+            writer = self.tb[int(record["seed"])]  # keyed by seed value, not position
             for k, v in record.items():
                 if k in ("kind", "step", "seed") or not isinstance(v, (int, float)) or isinstance(v, bool):
                     continue
@@ -118,5 +124,5 @@ class Records:
         self.jsonl.close()
         for f in self.csv_files.values():
             f.close()
-        for w in self.tb or []:
+        for w in (self.tb or {}).values():
             w.close()

@@ -31,6 +31,15 @@ def test_same_seed_gives_the_same_metrics(tmp_path):
     assert train_rows(read_records(tmp_path / "c")) != rows_a
 
 
+def test_a_single_run_with_a_seed_other_than_0_writes_tensorboard_under_its_seed(tmp_path):
+    # TensorBoard writers were indexed by the seed's value: any seed but 0 crashed at the first eval.
+    out = tmp_path / "run"
+    train_run(tiny_config(seed=3), options(out, tensorboard=True))
+    assert list((out / "tb" / "seed3").glob("events.out.tfevents.*"))
+    assert not (out / "tb" / "seed0").exists()
+    assert {r["seed"] for r in read_records(out) if r["kind"] == "eval"} == {3}
+
+
 def test_run_folder_layout(tmp_path):
     out = tmp_path / "run"
     train_run(tiny_config(), options(out, tensorboard=True))
