@@ -1,6 +1,8 @@
 """The ``rtmr`` command: one subcommand per job. This module only wires; each job lives with its layer.
 
-Every subcommand is a typed function; tyro builds its flags from the signature and docstring.
+Every subcommand is a typed function; tyro builds its flags from the signature and docstring. A
+``ConfigError`` from any of them (a value out of range, an unknown name, a missing or mismatched
+run folder) is printed as ``rtmr SUB: error: ...`` with exit status 2, before anything is written.
 """
 
 from __future__ import annotations
@@ -50,7 +52,14 @@ def main(argv: Sequence[str] | None = None) -> None:
             if not (err.name or "").startswith("rtmr"):
                 raise
     args = list(sys.argv[1:] if argv is None else argv)
-    tyro.extras.subcommand_cli_from_dict(commands, args=args, prog="rtmr")
+    from rtmr.core.validation import ConfigError
+
+    try:
+        tyro.extras.subcommand_cli_from_dict(commands, args=args, prog="rtmr")
+    except ConfigError as err:  # a bad value, an unknown name, a missing or mismatched run: the user's to fix
+        name = next((a for a in args if a in commands), "")
+        print(f"rtmr {name}: error: {err}".replace("rtmr : ", "rtmr: "), file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

@@ -25,3 +25,26 @@ def test_demo_shows_request_wait_and_delivery():
 def test_a_bad_flag_is_named():
     out = run("train", "--preset", "enormous")
     assert out.returncode != 0 and "enormous" in out.stderr
+
+
+import pytest
+
+
+@pytest.mark.parametrize(
+    "args, named",
+    [
+        (("evaluate", "/no/such/dir"), "run_dir"),
+        (("evaluate", "RUN", "--delay", "-3"), "delay='-3'"),
+        (("render", "--env", "nope"), "nope"),
+        (("reproduce", "--methods", "bogus", "--out", "OUT"), "bogus"),
+        (("train", "--env", "warehouse", "--num-envs", "0", "--out", "OUT"), "num_envs=0"),
+    ],
+)
+def test_every_subcommand_reports_a_bad_value_by_name_with_exit_2_and_writes_nothing(tmp_path, args, named):
+    (tmp_path / "RUN").mkdir()
+    out = subprocess.run([sys.executable, "-m", "rtmr.cli", *args], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.startswith(f"rtmr {args[0]}: error: ") and named in out.stderr, out.stderr
+    assert "Traceback" not in out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["RUN"] and not any((tmp_path / "RUN").iterdir())

@@ -181,20 +181,16 @@ def train(
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
 
-    try:
-        config = build_config(env, method, preset, seed, num_seeds, curriculum, total_steps, stages, plan_cost,
-                              env_option, carry_optimizer, hyper)
-        short = config.env.name.split("-")[0].lower()
-        options = RunOptions(
-            out=out if out is not None else Path("runs") / f"{short}-{config.method}-{preset}-s{seed}",
-            resume=resume,
-            checkpoint_every_s=checkpoint_every,
-            keep_checkpoints=keep_checkpoints,
-            progress=progress,
-            tensorboard=tensorboard,
-            final_eval=final_eval,
-        )
-        train_run(config, options)
-    except ConfigError as err:
-        print(f"rtmr train: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
+    config = build_config(env, method, preset, seed, num_seeds, curriculum, total_steps, stages, plan_cost,
+                          env_option, carry_optimizer, hyper)
+    short = config.env.name.split("-")[0].lower()
+    options = RunOptions(
+        out=out if out is not None else Path("runs") / f"{short}-{config.method}-{preset}-s{seed}",
+        resume=resume,
+        checkpoint_every_s=checkpoint_every,
+        keep_checkpoints=keep_checkpoints,
+        progress=progress,
+        tensorboard=tensorboard,
+        final_eval=final_eval,
+    )
+    train_run(config, options)
