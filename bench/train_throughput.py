@@ -54,7 +54,7 @@ def main() -> None:
     args = parser.parse_args()
 
     from rtmr.train.config import NetworkConfig, PPOConfig, TrainConfig
-    from rtmr.train.loop import build_env, resolve_env
+    from rtmr.train.environment import build_env, resolve_env
     from rtmr.train.methods import parse_method
     from rtmr.train.networks import count_params
     from rtmr.train.ppo import PPO

@@ -55,6 +55,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     from rtmr.core.validation import ConfigError
 
     try:
+        if args[:1] == ["train"]:  # its defaults depend on --preset: parsed by rtmr.train.commands
+            from rtmr.train.commands import main as train_main
+
+            return train_main(args[1:])
         tyro.extras.subcommand_cli_from_dict(commands, args=args, prog="rtmr")
     except ConfigError as err:  # a bad value, an unknown name, a missing or mismatched run: the user's to fix
         name = next((a for a in args if a in commands), "")

@@ -13,8 +13,12 @@ from typing import Any
 import numpy as np
 
 
-class ConfigError(ValueError):
-    """A configuration value is out of range, unknown or inconsistent."""
+class ConfigError(Exception):
+    """A configuration value is out of range, unknown or inconsistent.
+
+    Deliberately not a ``ValueError``: tyro turns a ``ValueError`` raised while it builds a config
+    into its own error box, and the command line reports every refused value the same way
+    (``rtmr SUB: error: ...``, ``rtmr.cli``)."""
 
 
 def require(ok: bool, field: str, value: Any, allowed: str) -> None:

@@ -101,3 +101,14 @@ def run_first_episodes(env: Any, act: Callable[[jax.Array, Any, Any], jax.Array]
 
     _, finished, final, _, _ = jax.lax.while_loop(cond, body, (ts, finished, final, jnp.int32(0), key_run))
     return {**final, "done": finished}
+
+
+def episode_limit(env_params: Any, max_steps: int | None = None) -> int:
+    """Most steps an episode can take: ``max_steps``, else the environment's ``horizon`` plus one
+    step of slack, else 1000."""
+    if max_steps is not None:
+        return int(max_steps)
+    horizon = getattr(env_params.env, "horizon", None)
+    if horizon is None:
+        return 1000
+    return int(horizon) + 1

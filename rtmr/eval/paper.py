@@ -23,14 +23,3 @@ PAPER_TABLES = {
         "full": (87.92, 1.70, 8.77, 0.82, 2.34, 0.08),
     },
 }
-
-#: The paper's row names, in its row order.
-METHOD_LABELS = {
-    "freeze": "Freeze While Planning",
-    "avoid": "Avoid Obstacles While Waiting",
-    "fixed-10": "Fixed Frequency (10)",
-    "fixed-20": "Fixed Frequency (20)",
-    "fixed-40": "Fixed Frequency (40)",
-    "fixed-80": "Fixed Frequency (80)",
-    "full": "Full Method",
-}

@@ -65,11 +65,10 @@ def parse_methods(text: str) -> list[str]:
 
 
 def _steps_per_run(preset_name: str, env: str, method: str) -> int:
-    from rtmr.train.config import stage_plans
     from rtmr.train.presets import preset
 
     config = preset(preset_name, env=ENVS[env], method=method)
-    return sum(p.iterations for p in stage_plans(config)) * config.steps_per_iteration
+    return sum(s.iterations for s in config.schedule) * config.steps_per_iteration
 
 
 def _measured_sps(out: Path) -> float | None:
@@ -95,6 +94,7 @@ def _hours(seconds: float) -> str:
 
 
 def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool) -> None:
+    from rtmr.io import write_json
     from rtmr.train import checkpoint as ckpt
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
@@ -111,7 +111,7 @@ def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool) -> Non
     t0 = time.monotonic()
     train_run(config, RunOptions(out=folder, resume=resume, final_eval=False, progress=progress, tensorboard=False))
     marker = {"seconds_this_session": time.monotonic() - t0, "preset": preset_name}
-    ckpt.atomic_write(folder / TRAINED, (json.dumps(marker) + "\n").encode())
+    write_json(folder / TRAINED, marker, indent=None)
 
 
 def deterministic_eval(preset_name: str) -> bool:
@@ -163,8 +163,8 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
                   preset_name: str, command: str) -> dict[str, Any]:
     """Tables (Markdown, CSV) and figures from whatever evaluations exist."""
     from rtmr.eval.runs import machine
-    from rtmr.eval.tables import csv_table, markdown_table, runs_csv
-    from rtmr.train.checkpoint import atomic_write
+    from rtmr.eval.tables import ENV_TITLES, csv_table, markdown_table, metric_panels, runs_csv
+    from rtmr.io import atomic_write
     from rtmr.viz.plots import plot_learning_curves, plot_metrics
 
     deterministic = deterministic_eval(preset_name)
@@ -188,11 +188,16 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         atomic_write(folder / "table.md", md.encode())
         atomic_write(folder / "table.csv", csv_table(env, results[env]).encode())
         atomic_write(folder / "runs.csv", runs_csv(env, results[env]).encode())
-        subtitle = f"preset {preset_name}, {episodes} episodes/seed, δ = {delay}"
-        plot_metrics(env, results[env], str(folder / "metrics.png"), subtitle=subtitle)
+        title = ENV_TITLES.get(env, env)
+        mode = "deterministic" if deterministic else "sampled"
+        plot_metrics(*metric_panels(env, results[env]), str(folder / "metrics.png"),
+                     f"{title}: mean ± 95% CI over seeds\npreset {preset_name}, {episodes} episodes/seed, δ = {delay}, "
+                     f"{mode} policy")
         if curves[env]:
-            plot_learning_curves(env, curves[env], str(folder / "learning_curves.png"),
-                                 stage_boundaries=_stage_starts(out, env), subtitle=f"preset {preset_name}")
+            plot_learning_curves(curves[env], str(folder / "learning_curves.png"),
+                                 f"{title}: learning curves (band: min–max over seeds)\npreset {preset_name}; "
+                                 "in-training evaluations run at the stage's δ",
+                                 stage_boundaries=_stage_starts(out, env))
         sections.append(md)
     if sections:
         text = f"# Reproduction of Tables 1 and 2\n\nCommand: `{command}`\n\n" + "\n".join(sections)

@@ -71,15 +71,15 @@ def evaluate_run(
     import numpy as np
 
     from rtmr.eval.evaluate import evaluate
-    from rtmr.train import checkpoint as ckpt
-    from rtmr.train.checkpoint import load_policy, make_act
+    from rtmr.io import write_json
+    from rtmr.train.policy import load_config, load_policy, make_act, make_env
 
     run_dir = Path(run_dir)
     if not run_dir.exists():
         raise ConfigError(f"run_dir={str(run_dir)!r} is not allowed: no such folder")
     distribution = parse_delay(delay)
-    config = ckpt.load_config(run_dir)
-    env, params = ckpt.make_env(config)
+    config = load_config(run_dir)
+    env, params = make_env(config)
     params = params.replace(delay=distribution)
     seeds = []
     for index in range(config.num_seeds):
@@ -105,5 +105,5 @@ def evaluate_run(
         "mean": {k: float(np.mean([s["summary"][k] for s in seeds])) for k in keys},
     }
     path = Path(out) if out is not None else evaluation_path(run_dir, str(delay), episodes, deterministic)
-    ckpt.atomic_write(path, (json.dumps(body) + "\n").encode())
+    write_json(path, body, indent=None)
     return body

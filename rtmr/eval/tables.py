@@ -7,8 +7,9 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 
-from rtmr.eval.paper import METHOD_LABELS, PAPER_TABLES
+from rtmr.eval.paper import PAPER_TABLES
 from rtmr.eval.stats import Estimate, mean_ci
+from rtmr.train.methods import method_label, method_order
 
 #: (key in a per-seed evaluation summary, column title, scale, unit)
 COLUMNS = (
@@ -17,12 +18,6 @@ COLUMNS = (
     ("plans_per_episode", "Plans/Ep. ↓", 1.0, ""),
 )
 ENV_TITLES = {"warehouse": "Warehouse", "evade": "Evade"}
-
-
-def method_order(methods: Sequence[str]) -> list[str]:
-    """The paper's row order first, then any other methods alphabetically."""
-    known = [m for m in METHOD_LABELS if m in methods]
-    return known + sorted(m for m in methods if m not in METHOD_LABELS)
 
 
 def aggregate(per_seed: Sequence[Mapping[str, float]]) -> dict[str, Estimate]:
@@ -64,7 +59,7 @@ def markdown_table(env: str, results: Mapping[str, Sequence[Mapping[str, float]]
     for method in method_order(list(results)):
         est = aggregate(results[method])
         ours = [_fmt(est[key], scale, unit) for key, _, scale, unit in COLUMNS]
-        label = METHOD_LABELS.get(method, method)
+        label = method_label(method)
         lines.append("| " + " | ".join([label, *ours, *_paper_cells(env, method)]) + " |")
     if footer:
         lines += ["", footer]
@@ -107,3 +102,22 @@ def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> 
             writer.writerow([env, method, summary.get("seed", ""),
                              *(f"{float(summary[k]):.6g}" if k in summary else "" for k in RUN_COLUMNS)])
     return out.getvalue()
+
+
+def metric_panels(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> tuple[list[str], list[dict]]:
+    """What ``rtmr.viz.plots.plot_metrics`` draws for one table: the methods in row order and, per
+    column, our means and 95% half-widths over seeds (scaled) and the paper's (None where absent)."""
+    methods = method_order(list(results))
+    panels = []
+    for col, (key, title, scale, unit) in enumerate(COLUMNS):
+        est = [aggregate(results[m])[key] for m in methods]
+        paper = [PAPER_TABLES.get(env, {}).get(m) for m in methods]
+        panels.append({
+            "title": title,
+            "unit": unit,
+            "means": [e.mean * scale for e in est],
+            "half_widths": [0.0 if math.isnan(e.half_width) else e.half_width * scale for e in est],
+            "paper_means": [p[2 * col] if p else None for p in paper],
+            "paper_half_widths": [p[2 * col + 1] if p else None for p in paper],
+        })
+    return methods, panels

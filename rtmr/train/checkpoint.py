@@ -19,17 +19,14 @@ the checkpoint was taken: the same iterations follow as in an uninterrupted run.
 Files: ``<run>/checkpoints/<env_steps:012d>.msgpack`` for periodic saves and
 ``<env_steps:012d>-stage<i>.msgpack`` at the end of stage i (never pruned).
 
-For evaluation and rendering: ``load_policy(run_or_checkpoint)`` gives the trained policy,
-``load_config`` the resolved config and ``make_env`` the environment it was trained on.
+The run folder that holds them is ``rtmr.train.run_folder``; the trained policy of a checkpoint
+is ``rtmr.train.policy.load_policy``.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import re
-import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -40,9 +37,7 @@ import numpy as np
 from flax import serialization
 
 from rtmr.core.validation import ConfigError
-from rtmr.train import distribution
-from rtmr.train.config import TrainConfig, from_json
-from rtmr.train.methods import Method, parse_method
+from rtmr.io import atomic_write
 
 FORMAT = "rtmr.train.checkpoint"
 VERSION = 1
@@ -60,24 +55,6 @@ class CheckpointInfo(NamedTuple):
 
 
 # --- writing ---------------------------------------------------------------------------------
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; run files are meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def encode(state: Any, meta: dict[str, Any], config_hash: str) -> bytes:
@@ -187,108 +164,3 @@ def resolve(run_or_checkpoint: str | Path) -> Path:
     if not found:
         raise CheckpointError(f"no checkpoint found in {path} (looked for {path / 'checkpoints'}/*.msgpack)")
     return found[-1].path
-
-
-def load_config(run_or_checkpoint: str | Path) -> TrainConfig:
-    """The resolved ``TrainConfig`` of a run folder (``config.json``) or a checkpoint file."""
-    import json
-
-    path = Path(run_or_checkpoint)
-    if path.is_dir() and (path / "config.json").is_file():
-        return from_json(json.loads((path / "config.json").read_text())["config"])
-    return from_json(read(resolve(path))["meta"]["config"])
-
-
-def make_env(run_or_checkpoint: str | Path | TrainConfig, delay: int | None = None):
-    """``(env, params)`` the run trained on, at ``delay`` (default: the final evaluation's δ)."""
-    from rtmr.train.config import final_delay
-    from rtmr.train.loop import build_env
-
-    config = run_or_checkpoint if isinstance(run_or_checkpoint, TrainConfig) else load_config(run_or_checkpoint)
-    env, params = build_env(config)
-    from rtmr.core import delays
-
-    return env, params.replace(delay=delays.fixed(delay if delay is not None else final_delay(config)))
-
-
-class PolicyApply:
-    """``policy_apply(params, observation, key, deterministic) -> joint action`` (before the method).
-
-    Attributes:
-        params: the checkpoint's trained parameters (one seed's; see ``load_policy``).
-        network: the flax module.
-
-    ``observation`` may carry any leading batch shape; ``key`` is one key or one per row. With
-    ``deterministic`` the action is the mode; pass ``control_learned`` / ``plan_learned`` (from
-    ``rtmr.train.methods.learned_components``) to take the mode of the part the method leaves to
-    the policy, which is what training-time evaluation does (``rtmr.train.distribution``).
-    """
-
-    def __init__(self, network: Any, params: Any):
-        self.network = network
-        self.params = params
-
-    def logits(self, params: Any, observation: Any) -> jax.Array:
-        return self.network.apply(params, observation)[0]
-
-    def __call__(
-        self,
-        params: Any,
-        observation: Any,
-        key: jax.Array,
-        deterministic: bool = True,
-        control_learned: jax.Array | bool = True,
-        plan_learned: jax.Array | bool = True,
-    ) -> jax.Array:
-        logits = self.logits(params, observation)
-        if deterministic:
-            return distribution.mode(logits, control_learned, plan_learned)
-        return distribution.sample(key, logits)
-
-
-class LoadedPolicy(NamedTuple):
-    policy_apply: PolicyApply
-    method: Method
-    config: TrainConfig
-
-
-def load_policy(run_or_checkpoint: str | Path, seed_index: int | None = 0) -> LoadedPolicy:
-    """The trained policy of a run folder (its newest checkpoint) or of a checkpoint file.
-
-    Args:
-        run_or_checkpoint: a run folder or a ``.msgpack`` checkpoint.
-        seed_index: which of the run's ``num_seeds`` seeds; None keeps the leading [num_seeds] axis
-            on every parameter (vmap ``policy_apply`` over it).
-
-    Returns:
-        ``(policy_apply, method, config)``; the parameters are ``policy_apply.params``.
-    """
-    from rtmr.train.networks import make_network
-
-    data = read(resolve(run_or_checkpoint))
-    meta = data["meta"]
-    config = from_json(meta["config"])
-    params = state_dict(data)["params"]
-    if seed_index is not None:
-        if not 0 <= seed_index < config.num_seeds:
-            raise ConfigError(f"seed_index={seed_index} is not allowed: the run has {config.num_seeds} seed(s)")
-        params = jax.tree.map(lambda x: jnp.asarray(x[seed_index]), params)
-    else:
-        params = jax.tree.map(jnp.asarray, params)
-    network = make_network(int(meta["num_actions"]), config.network)
-    return LoadedPolicy(PolicyApply(network, params), parse_method(config.method), config)
-
-
-def make_act(loaded: LoadedPolicy, deterministic: bool = True) -> Callable[[jax.Array, Any, Any], jax.Array]:
-    """A batched ``act(keys [E], states [E], observations [E]) -> executed joint actions [E]`` with the
-    method applied, in the form ``rtmr.eval.evaluate`` takes."""
-    from rtmr.train.methods import apply_method, learned_components
-
-    policy, method = loaded.policy_apply, loaded.method
-
-    def act(keys, states, observations):
-        cl, pl = learned_components(method, states, observations)
-        proposal = policy(policy.params, observations, keys, deterministic, cl, pl)
-        return apply_method(method, states, observations, proposal)
-
-    return act

@@ -1,37 +1,77 @@
-"""Training configuration: nested frozen dataclasses, one docstring per field.
+"""Training configuration: nested frozen dataclasses, one docstring and one check per field.
 
 ``TrainConfig`` is everything that decides what a run computes; its JSON form is written to the run
 folder and its hash goes into every checkpoint, so a run can only be resumed with the settings it
 was started with. ``RunOptions`` is how a run is driven (where it writes, how often it saves, what
 it shows); it can change between an interrupted run and its resumption.
 
-The PPO fields keep Brax's names and meanings (``brax.training.agents.ppo.train``), so the paper's
-Table 3 maps onto them one to one (``docs/training.md``).
+Each dataclass refuses a bad value when it is built (``__post_init__``), with a ``ConfigError``
+naming the field. The command line is these dataclasses, read by tyro (``rtmr.train.commands``):
+flag names are field names. The PPO fields keep Brax's names and meanings
+(``brax.training.agents.ppo.train``), so the paper's Table 3 maps onto them one to one
+(``docs/training.md``).
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import hashlib
 import json
-import math
+import types
+import typing
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
-from rtmr.core.validation import ConfigError, require
+import tyro
+
+from rtmr.core.validation import ConfigError, check_int, check_number, is_int, require
+from rtmr.train.curriculum import CurriculumConfig, Stage, StageSchedule, schedule
+
+
+def parse_options(items: list[str]) -> dict[str, Any]:
+    """``["horizon=200", "view_size=16"]`` -> {name: value} (values read as Python literals)."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ConfigError(f"options={item!r} is not allowed: env options must be NAME=VALUE")
+        try:
+            out[name.strip()] = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            out[name.strip()] = value.strip()
+    return out
+
+
+#: ``dict[str, Any]`` on the command line: ``--options horizon=200 view_size=16``.
+EnvOptions = Annotated[
+    dict[str, Any],
+    tyro.constructors.PrimitiveConstructorSpec(
+        nargs="*",
+        metavar="NAME=VALUE",
+        instance_from_str=parse_options,
+        is_instance=lambda x: isinstance(x, dict),
+        str_from_instance=lambda d: [f"{k}={v!r}" for k, v in d.items()],
+    ),
+]
 
 
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """Which environment to train on (``rtmr.make``)."""
 
-    name: str = "Warehouse-v0"
-    """Registered environment name (``rtmr.names()``)."""
+    name: Annotated[str, tyro.conf.arg(name="env")] = "Warehouse-v0"
+    """Environment: warehouse, evade, toymaze or any registered name (``rtmr.names()``)."""
     plan_cost: float = 0.01
     """r^p, the reward charged for every plan request."""
-    options: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """Further ``rtmr.make`` overrides (static settings such as ``view_size``, tunable ones such as
-    ``horizon``)."""
+    options: EnvOptions = dataclasses.field(default_factory=dict)
+    """Further ``rtmr.make`` settings as NAME=VALUE (static ones such as ``view_size``, tunable
+    ones such as ``horizon``)."""
+
+    def __post_init__(self):
+        require(isinstance(self.name, str) and bool(self.name), "env", self.name, "a registered environment name")
+        check_number("plan_cost", self.plan_cost, 0.0)
+        require(isinstance(self.options, dict), "options", self.options, "a dict of NAME: VALUE settings")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,6 +110,26 @@ class PPOConfig:
     max_grad_norm: float | None = None
     """Global gradient norm clip; None is no clipping (Brax default)."""
 
+    def __post_init__(self):
+        for name in ("num_envs", "unroll_length", "batch_size", "num_minibatches", "num_updates_per_batch"):
+            check_int(name, getattr(self, name), 1)
+        require(
+            (self.batch_size * self.num_minibatches) % self.num_envs == 0,
+            "num_envs",
+            self.num_envs,
+            f"a divisor of batch_size * num_minibatches = {self.batch_size * self.num_minibatches} (Brax's rule: "
+            "an iteration is a whole number of unrolls of all environments)",
+        )
+        check_number("learning_rate", self.learning_rate, 0.0, low_open=True)
+        check_number("discounting", self.discounting, 0.0, 1.0, low_open=True)
+        check_number("entropy_cost", self.entropy_cost, 0.0)
+        check_number("clipping_epsilon", self.clipping_epsilon, 0.0, low_open=True)
+        check_number("gae_lambda", self.gae_lambda, 0.0, 1.0)
+        check_number("vf_loss_coefficient", self.vf_loss_coefficient, 0.0)
+        check_number("reward_scaling", self.reward_scaling, 0.0, low_open=True)
+        if self.max_grad_norm is not None:
+            check_number("max_grad_norm", self.max_grad_norm, 0.0, low_open=True)
+
 
 @dataclasses.dataclass(frozen=True)
 class NetworkConfig:
@@ -82,29 +142,12 @@ class NetworkConfig:
     shared: bool = True
     """One torso for the policy and value heads; False gives each head its own copy."""
 
-
-@dataclasses.dataclass(frozen=True)
-class Stage:
-    """One curriculum stage: train at a fixed delay for a number of steps."""
-
-    delay: int
-    """δ in environment steps."""
-    steps: int
-    """Environment steps to train for (rounded up to whole iterations, as Brax does)."""
-
-
-PAPER_STAGES = (Stage(2, 10_000_000), Stage(10, 10_000_000), Stage(20, 30_000_000))
-
-
-@dataclasses.dataclass(frozen=True)
-class CurriculumConfig:
-    """The delay curriculum (paper, Sections 5 and 6.2)."""
-
-    stages: tuple[Stage, ...] = PAPER_STAGES
-    """Stages in order; a single stage is training without a curriculum."""
-    carry_optimizer: bool = False
-    """Keep Adam's moments across stage boundaries. False restarts them, as a new Brax ``train``
-    call restoring the previous stage's parameters does."""
+    def __post_init__(self):
+        require(len(self.conv) >= 1, "conv", self.conv, "at least one (features, kernel, stride) layer")
+        for layer in self.conv:
+            ok = len(layer) == 3 and all(is_int(v) and v >= 1 for v in layer)
+            require(ok, "conv", self.conv, "(features, kernel, stride) triples of integers >= 1")
+        check_int("hidden", self.hidden, 1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,6 +167,15 @@ class EvalConfig:
     """δ of the final evaluation; None is the last stage's δ (the paper's δ* = 20)."""
     max_steps: int | None = None
     """Step cap per evaluation episode; None is the environment's ``horizon``."""
+
+    def __post_init__(self):
+        check_int("num_evals", self.num_evals, 1)
+        check_int("num_eval_envs", self.num_eval_envs, 1)
+        check_int("final_episodes", self.final_episodes, 1)
+        if self.final_delay is not None:
+            check_int("final_delay", self.final_delay, 1)
+        if self.max_steps is not None:
+            check_int("max_steps", self.max_steps, 1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,8 +199,15 @@ class TrainConfig:
     """The delay curriculum."""
     eval: EvalConfig = EvalConfig()
     """Evaluation."""
-    preset: str = "custom"
+    preset: tyro.conf.Suppress[str] = "custom"
     """Name of the preset this config was built from (informational)."""
+
+    def __post_init__(self):
+        from rtmr.train.methods import parse_method
+
+        parse_method(self.method)
+        check_int("seed", self.seed, 0)
+        check_int("num_seeds", self.num_seeds, 1)
 
     @property
     def steps_per_iteration(self) -> int:
@@ -161,13 +220,28 @@ class TrainConfig:
         """Sequential unrolls of all environments per iteration."""
         return self.ppo.batch_size * self.ppo.num_minibatches // self.ppo.num_envs
 
+    @property
+    def seeds(self) -> list[int]:
+        """The seed of each of the ``num_seeds`` runs."""
+        return [self.seed + i for i in range(self.num_seeds)]
+
+    @property
+    def schedule(self) -> list[StageSchedule]:
+        """How each stage runs (``rtmr.train.curriculum.schedule``)."""
+        return schedule(self.curriculum.stages, self.eval.num_evals, self.steps_per_iteration)
+
+    @property
+    def final_delay(self) -> int:
+        """δ of the final evaluation: ``eval.final_delay``, else the last stage's."""
+        return self.eval.final_delay if self.eval.final_delay is not None else self.curriculum.stages[-1].delay
+
 
 @dataclasses.dataclass(frozen=True)
 class RunOptions:
     """How a run is driven; may differ between a run and its resumption."""
 
-    out: Path = Path("runs/default")
-    """The run folder."""
+    out: Path | None = None
+    """The run folder (``rtmr train``'s default: runs/<env>-<method>-<preset>-s<seed>)."""
     resume: bool = False
     """Continue the run in ``out`` from its newest checkpoint."""
     checkpoint_every_s: float = 300.0
@@ -181,114 +255,9 @@ class RunOptions:
     final_eval: bool = True
     """Run the final evaluation at the end."""
 
-
-# --- validation ----------------------------------------------------------------------------
-
-
-def _int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _num(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def validate(config: TrainConfig) -> TrainConfig:
-    """Refuse out-of-range or inconsistent settings with a message naming the field."""
-    from rtmr.train.methods import parse_method
-
-    parse_method(config.method)
-    require(_int(config.seed) and config.seed >= 0, "seed", config.seed, "an integer >= 0")
-    require(_int(config.num_seeds) and config.num_seeds >= 1, "num_seeds", config.num_seeds, "an integer >= 1")
-    require(_num(config.env.plan_cost) and config.env.plan_cost >= 0, "plan_cost", config.env.plan_cost, "a number >= 0")
-    p = config.ppo
-    for name in ("num_envs", "unroll_length", "batch_size", "num_minibatches", "num_updates_per_batch"):
-        value = getattr(p, name)
-        require(_int(value) and value >= 1, name, value, "an integer >= 1")
-    require(
-        (p.batch_size * p.num_minibatches) % p.num_envs == 0,
-        "num_envs",
-        p.num_envs,
-        f"a divisor of batch_size * num_minibatches = {p.batch_size * p.num_minibatches} (Brax's rule: an "
-        "iteration is a whole number of unrolls of all environments)",
-    )
-    require(_num(p.learning_rate) and p.learning_rate > 0, "learning_rate", p.learning_rate, "a number > 0")
-    require(_num(p.discounting) and 0 < p.discounting <= 1, "discounting", p.discounting, "a number in (0, 1]")
-    require(_num(p.entropy_cost) and p.entropy_cost >= 0, "entropy_cost", p.entropy_cost, "a number >= 0")
-    require(_num(p.clipping_epsilon) and p.clipping_epsilon > 0, "clipping_epsilon", p.clipping_epsilon, "a number > 0")
-    require(_num(p.gae_lambda) and 0 <= p.gae_lambda <= 1, "gae_lambda", p.gae_lambda, "a number in [0, 1]")
-    require(_num(p.vf_loss_coefficient) and p.vf_loss_coefficient >= 0, "vf_loss_coefficient", p.vf_loss_coefficient,
-            "a number >= 0")
-    require(_num(p.reward_scaling) and p.reward_scaling > 0, "reward_scaling", p.reward_scaling, "a number > 0")
-    require(p.max_grad_norm is None or (_num(p.max_grad_norm) and p.max_grad_norm > 0), "max_grad_norm",
-            p.max_grad_norm, "None or a number > 0")
-    n = config.network
-    require(len(n.conv) >= 1, "conv", n.conv, "at least one (features, kernel, stride) layer")
-    for layer in n.conv:
-        ok = len(layer) == 3 and all(_int(v) and v >= 1 for v in layer)
-        require(ok, "conv", n.conv, "(features, kernel, stride) triples of integers >= 1")
-    require(_int(n.hidden) and n.hidden >= 1, "hidden", n.hidden, "an integer >= 1")
-    stages = config.curriculum.stages
-    require(len(stages) >= 1, "stages", stages, "at least one (delay, steps) stage")
-    for s in stages:
-        require(_int(s.delay) and s.delay >= 1, "stages", stages, "stages whose delay is an integer >= 1")
-        require(_int(s.steps) and s.steps >= 1, "stages", stages, "stages whose steps is an integer >= 1")
-    e = config.eval
-    require(_int(e.num_evals) and e.num_evals >= 1, "num_evals", e.num_evals, "an integer >= 1")
-    require(_int(e.num_eval_envs) and e.num_eval_envs >= 1, "num_eval_envs", e.num_eval_envs, "an integer >= 1")
-    require(_int(e.final_episodes) and e.final_episodes >= 1, "final_episodes", e.final_episodes, "an integer >= 1")
-    require(e.final_delay is None or (_int(e.final_delay) and e.final_delay >= 1), "final_delay", e.final_delay,
-            "None or an integer >= 1")
-    require(e.max_steps is None or (_int(e.max_steps) and e.max_steps >= 1), "max_steps", e.max_steps,
-            "None or an integer >= 1")
-    return config
-
-
-def validate_options(options: RunOptions) -> RunOptions:
-    require(_num(options.checkpoint_every_s) and options.checkpoint_every_s >= 0, "checkpoint_every_s",
-            options.checkpoint_every_s, "a number of seconds >= 0")
-    require(_int(options.keep_checkpoints) and options.keep_checkpoints >= 1, "keep_checkpoints",
-            options.keep_checkpoints, "an integer >= 1")
-    return options
-
-
-# --- the stage schedule --------------------------------------------------------------------
-
-
-@dataclasses.dataclass(frozen=True)
-class StagePlan:
-    """A stage as it will run: whole iterations, grouped into evaluation epochs as Brax does."""
-
-    index: int
-    delay: int
-    epochs: int  # max(num_evals - 1, 1)
-    iterations_per_epoch: int  # ceil(steps / (epochs * steps_per_iteration))
-    initial_eval: bool  # num_evals > 1: evaluate before the stage's first iteration
-
-    @property
-    def iterations(self) -> int:
-        return self.epochs * self.iterations_per_epoch
-
-
-def stage_plans(config: TrainConfig) -> list[StagePlan]:
-    """Brax's rounding: a stage of ``steps`` runs ``epochs * ceil(steps / (epochs * per_iteration))``
-    iterations, so at least ``steps`` environment steps."""
-    epochs = max(config.eval.num_evals - 1, 1)
-    per_iteration = config.steps_per_iteration
-    return [
-        StagePlan(
-            index=i,
-            delay=s.delay,
-            epochs=epochs,
-            iterations_per_epoch=-(-s.steps // (epochs * per_iteration)),
-            initial_eval=config.eval.num_evals > 1,
-        )
-        for i, s in enumerate(config.curriculum.stages)
-    ]
-
-
-def final_delay(config: TrainConfig) -> int:
-    return config.eval.final_delay if config.eval.final_delay is not None else config.curriculum.stages[-1].delay
+    def __post_init__(self):
+        check_number("checkpoint_every_s", self.checkpoint_every_s, 0.0)
+        check_int("keep_checkpoints", self.keep_checkpoints, 1)
 
 
 # --- JSON and hashing ----------------------------------------------------------------------
@@ -307,25 +276,47 @@ def to_json(config: Any) -> Any:
     return config
 
 
-def from_json(data: dict[str, Any]) -> TrainConfig:
-    """The inverse of ``to_json`` for ``TrainConfig``."""
+def _from_json(kind: Any, value: Any, where: str) -> Any:
+    """``value`` (plain JSON) as an instance of the type ``kind``, led by the type hints."""
+    origin = typing.get_origin(kind)
+    if origin is Annotated:
+        return _from_json(typing.get_args(kind)[0], value, where)
+    if dataclasses.is_dataclass(kind):
+        if not isinstance(value, dict):
+            raise ConfigError(f"{where}: expected an object, found {value!r}")
+        hints = typing.get_type_hints(kind, include_extras=True)
+        names = {f.name for f in dataclasses.fields(kind)}
+        unknown = sorted(set(value) - names)
+        if unknown:
+            raise ConfigError(f"{where}: unknown field(s) {', '.join(unknown)}")
+        return kind(**{k: _from_json(hints[k], v, f"{where}.{k}") for k, v in value.items()})
+    if origin in (typing.Union, types.UnionType):
+        if value is None:
+            return None
+        (inner,) = [a for a in typing.get_args(kind) if a is not type(None)]
+        return _from_json(inner, value, where)
+    if origin is tuple:
+        args = typing.get_args(kind)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_from_json(args[0], v, where) for v in value)
+        return tuple(_from_json(a, v, where) for a, v in zip(args, value))
+    if origin is dict or kind is dict:
+        return dict(value)
+    if kind is Path:
+        return Path(value)
+    return value
+
+
+def from_json(data: dict[str, Any], kind: type | None = None) -> Any:
+    """The inverse of ``to_json``: a ``TrainConfig`` (or ``kind``) from its JSON form.
+
+    Raises:
+        ConfigError: the JSON is not a config this version reads (names the field), or a value in it
+            is refused.
+    """
     try:
-        cur = data["curriculum"]
-        net = data["network"]
-        return TrainConfig(
-            env=EnvConfig(**{**data["env"], "options": dict(data["env"].get("options", {}))}),
-            method=data["method"],
-            seed=data["seed"],
-            num_seeds=data["num_seeds"],
-            ppo=PPOConfig(**data["ppo"]),
-            network=NetworkConfig(**{**net, "conv": tuple(tuple(layer) for layer in net["conv"])}),
-            curriculum=CurriculumConfig(
-                **{**cur, "stages": tuple(Stage(**s) for s in cur["stages"])},
-            ),
-            eval=EvalConfig(**data["eval"]),
-            preset=data.get("preset", "custom"),
-        )
-    except (KeyError, TypeError) as err:
+        return _from_json(TrainConfig if kind is None else kind, data, "config")
+    except (KeyError, TypeError, ValueError, ConfigError) as err:
         raise ConfigError(f"the saved training config is not one this version reads: {err}") from err
 
 

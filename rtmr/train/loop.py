@@ -14,7 +14,6 @@ fresh episodes at the new δ.
 from __future__ import annotations
 
 import functools
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -23,28 +22,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-import rtmr
 from rtmr.core import delays
 from rtmr.core.validation import ConfigError
-from rtmr.core.vector import run_first_episodes
+from rtmr.core.vector import episode_limit, run_first_episodes
 from rtmr.train import checkpoint as ckpt
-from rtmr.train import evaluation
-from rtmr.train.config import (
-    EnvConfig,
-    RunOptions,
-    StagePlan,
-    TrainConfig,
-    config_diff,
-    config_hash,
-    final_delay,
-    stage_plans,
-    to_json,
-    validate,
-    validate_options,
-)
+from rtmr.train.config import RunOptions, TrainConfig, to_json
+from rtmr.train.curriculum import StageSchedule
+from rtmr.train.environment import build_env, with_delay
 from rtmr.train.methods import parse_method
 from rtmr.train.ppo import PPO, TrainState
 from rtmr.train.records import Records
+from rtmr.train.run_folder import RunFolder
 
 #: Salt separating evaluation keys from training keys.
 _EVAL_SALT = 0x5EED_E7A1
@@ -52,29 +40,11 @@ _EVAL_SALT = 0x5EED_E7A1
 _FINAL_CHUNK = 512
 
 
-def resolve_env(env: EnvConfig) -> EnvConfig:
-    """``env`` with its canonical name (refused with the registered names if unknown)."""
-    from rtmr import registry
-
-    name = registry.canonical(env.name)  # raises ConfigError listing the registered names
-    return EnvConfig(name=name, plan_cost=env.plan_cost, options=dict(env.options))
-
-
-def build_env(config: TrainConfig):
-    """``(env, params)`` at the first stage's δ."""
-    e = config.env
-    return rtmr.make(e.name, delay=config.curriculum.stages[0].delay, plan_cost=e.plan_cost, **e.options)
-
-
-def with_delay(params: Any, delay: int) -> Any:
-    return params.replace(delay=delays.fixed(delay))
-
-
 class Trainer:
     """Jitted, seed-vmapped training functions for one config."""
 
     def __init__(self, config: TrainConfig):
-        self.config = validate(config)
+        self.config = config
         self.method = parse_method(config.method)
         self.env, self.base_params = build_env(config)
         self.method_code = self.method.code()  # an argument, not a constant: one program for all methods
@@ -83,7 +53,7 @@ class Trainer:
         seeds = config.seed + np.arange(config.num_seeds)
         self.keys = jnp.stack([jax.random.PRNGKey(int(s)) for s in seeds])  # [S, 2]
         self.eval_roots = jnp.stack([jax.random.fold_in(jax.random.PRNGKey(int(s)), _EVAL_SALT) for s in seeds])
-        self.eval_steps = evaluation.episode_limit(self.base_params, config.eval.max_steps)
+        self.eval_steps = episode_limit(self.base_params, config.eval.max_steps)
 
         def counted(name, fn):
             @functools.wraps(fn)
@@ -149,56 +119,6 @@ def counted_eval(counts: dict[str, int], fn):
     return wrapper
 
 
-# --- the run folder ----------------------------------------------------------------------------
-
-
-def _prepare_folder(config: TrainConfig, options: RunOptions) -> dict[str, Any] | None:
-    """Check the run folder; returns the checkpoint to resume from (decoded) or None for a new run.
-
-    Nothing in the folder is changed when a run is refused.
-    """
-    out = Path(options.out)
-    digest = config_hash(config)
-    config_path = out / "config.json"
-    if not options.resume:
-        if out.exists() and any(out.iterdir()):
-            raise ConfigError(
-                f"out={str(out)!r} is not allowed: the folder already holds a run; pass --resume to continue it "
-                "or choose another --out"
-            )
-        return None
-    if not config_path.is_file():
-        raise ConfigError(f"resume=True is not allowed: {out} has no config.json, so there is no run to resume")
-    saved = json.loads(config_path.read_text())
-    if saved.get("config_hash") != digest:
-        diff = config_diff(saved.get("config", {}), to_json(config))
-        detail = "; ".join(d for d in diff if not d.startswith("preset:")) or "(hash differs)"
-        raise ConfigError(f"cannot resume {out} with a different configuration: {detail}")
-    found = ckpt.list_checkpoints(out / "checkpoints")
-    if not found:
-        raise ConfigError(f"resume=True is not allowed: {out / 'checkpoints'} holds no checkpoint yet")
-    data = ckpt.read(found[-1].path)  # CheckpointError if corrupt: refuse rather than silently go back
-    if data["config_hash"] != digest:
-        raise ckpt.CheckpointError(f"checkpoint {found[-1].path} belongs to another configuration (config hash differs)")
-    data["path"] = str(found[-1].path)
-    return data
-
-
-def _write_config(config: TrainConfig, out: Path) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    body = {
-        "config_hash": config_hash(config),
-        "config": to_json(config),
-        "versions": {"rtmr": rtmr.__version__, "jax": jax.__version__},
-        "steps_per_iteration": config.steps_per_iteration,
-        "stages": [
-            {"delay": p.delay, "iterations": p.iterations, "steps": p.iterations * config.steps_per_iteration}
-            for p in stage_plans(config)
-        ],
-    }
-    ckpt.atomic_write(out / "config.json", (json.dumps(body, indent=2) + "\n").encode())
-
-
 def _per_seed(metrics: dict[str, Any]) -> list[dict[str, float]]:
     host = jax.device_get(metrics)
     num = len(next(iter(host.values())))
@@ -221,12 +141,13 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
     """
     from rtmr.train.progress import Progress
 
-    config = validate(config)
-    options = validate_options(options)
+    if options.out is None:
+        raise ConfigError("out=None is not allowed: out must be the run folder's path")
     out = Path(options.out)
-    resume = _prepare_folder(config, options)
+    folder = RunFolder(out)
+    resume = folder.open(config, options.resume)
     trainer = Trainer(config)
-    plans = stage_plans(config)
+    plans = config.schedule
     spi = config.steps_per_iteration
     total_steps = sum(p.iterations for p in plans) * spi
 
@@ -234,30 +155,28 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
         state = trainer.init()
         position = (0, 0)  # (stage, iterations done in it)
         train_seconds = 0.0
-        _write_config(config, out)
+        folder.write_config(config)
     else:
         state = ckpt.restore(trainer.state_shapes(), resume)
         meta = resume["meta"]
         position = (int(meta["stage"]), int(meta["stage_iteration"]))
         train_seconds = float(meta.get("train_seconds", 0.0))
     done_steps = (sum(p.iterations for p in plans[: position[0]]) + position[1]) * spi
-    records = Records(out, [config.seed + i for i in range(config.num_seeds)], options.tensorboard, resume_step=done_steps if resume else None)
+    records = folder.records(config.seeds, options.tensorboard, resume_step=done_steps if resume else None)
     progress = Progress(total_steps, done_steps, options.progress)
     if records.tb_missing:
         progress.log("tensorboardX is not installed: no TensorBoard event files (pip install tensorboardX)")
     if resume is not None:
         progress.log(f"resuming {out} from {resume['path']} at {done_steps:,} steps")
-    digest = config_hash(config)
-    ckpt_dir = out / "checkpoints"
-    seeds = [config.seed + i for i in range(config.num_seeds)]
+    seeds = config.seeds
     last_save = time.monotonic()
     latest: list[dict[str, float]] = []
     compiling = True  # the first iteration's time includes compilation
 
-    def base(stage: StagePlan, steps: int, seed: int) -> dict[str, Any]:
+    def base(stage: StageSchedule, steps: int, seed: int) -> dict[str, Any]:
         return {"step": steps, "stage": stage.index, "delay": stage.delay, "seed": seed}
 
-    def save(stage: StagePlan, k: int, stage_end: int | None) -> Path:
+    def save(stage: StageSchedule, k: int, stage_end: int | None) -> Path:
         meta = {
             "stage": stage.index,
             "stage_iteration": k,
@@ -268,14 +187,12 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
             "num_actions": trainer.env.num_actions,
             "method": config.method,
         }
-        path = ckpt.save(ckpt_dir, state, meta, digest, stage_end)
-        ckpt.prune(ckpt_dir, options.keep_checkpoints)
-        return path
+        return folder.save(state, meta, config, stage_end, options.keep_checkpoints)
 
-    def steps_now(stage: StagePlan, k: int) -> int:
+    def steps_now(stage: StageSchedule, k: int) -> int:
         return (sum(p.iterations for p in plans[: stage.index]) + k) * spi
 
-    def run_eval(stage: StagePlan, k: int) -> None:
+    def run_eval(stage: StageSchedule, k: int) -> None:
         steps = steps_now(stage, k)
         tag = stage.index * 100_000 + k
         result = trainer.evaluate(state.params, stage.delay, tag, config.eval.num_eval_envs)
@@ -319,7 +236,7 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
                 latest = rows
                 progress.update(steps, label, _mean(rows), None if compiling else sps)
                 compiling = False
-                if (k + 1) % stage.iterations_per_epoch == 0:
+                if (k + 1) % stage.iterations_per_period == 0:
                     run_eval(stage, k + 1)
                 if k + 1 == stage.iterations:
                     path = save(stage, k + 1, stage.index)
@@ -333,7 +250,7 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
             k0 = 0
         result: dict[str, Any] = {"train": _mean(latest) if latest else {}}
         if options.final_eval:
-            result = final_evaluation(trainer, state, config, out, records, progress, total_steps)
+            result = final_evaluation(trainer, state, config, folder, records, progress, total_steps)
         return result
     finally:
         progress.close()
@@ -343,13 +260,13 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
 _SHOWN = ("success", "collision", "timeout", "length", "plans_requested", "return")
 
 
-def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, out: Path, records: Records,
+def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, folder: RunFolder, records: Records,
                      progress: Any, steps: int) -> dict[str, Any]:
     """Evaluation at the final δ, in the configured mode (deterministic by default), plus the
     sampled policy for comparison; writes ``final_eval.json``."""
-    delay = final_delay(config)
+    delay = config.final_delay
     episodes = config.eval.final_episodes
-    seeds = [config.seed + i for i in range(config.num_seeds)]
+    seeds = config.seeds
     mode = config.eval.deterministic
     summary: dict[str, Any] = {
         "env": config.env.name,
@@ -372,5 +289,5 @@ def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, o
                 records.write({"kind": "final", "step": steps, "delay": delay, **row})
         progress.log("final" + (f" ({label})" if label else "") + ": "
                      + ", ".join(f"{k} {mean[k]:.3f}" for k in _SHOWN if k in mean))
-    ckpt.atomic_write(out / "final_eval.json", (json.dumps(summary, indent=2) + "\n").encode())
+    folder.write_final(summary)
     return summary

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from collections.abc import Sequence
 from typing import Any
 
 import jax
@@ -75,6 +76,13 @@ class Method:
 
     def __str__(self) -> str:
         return f"{self.kind}-{self.interval}" if self.kind.startswith("fixed") else self.kind
+
+    @property
+    def label(self) -> str:
+        """The paper's name for the method (Tables 1 and 2): "Freeze While Planning", ..."""
+        if self.kind in _LABELS:
+            return _LABELS[self.kind]
+        return f"Fixed Frequency ({self.interval}" + (", literal)" if self.kind == "fixed-literal" else ")")
 
     def code(self) -> "MethodCode":
         """The traced form: the kind's index in ``KINDS`` and N (0 for the unscheduled kinds)."""
@@ -115,6 +123,23 @@ def parse_method(text: str | Method) -> Method:
 def paper_methods() -> tuple[str, ...]:
     """The methods of the paper's Tables 1 and 2, in their order."""
     return ("freeze", "avoid", *(f"fixed-{n}" for n in PAPER_INTERVALS), "full")
+
+
+_LABELS = {"freeze": "Freeze While Planning", "avoid": "Avoid Obstacles While Waiting", "full": "Full Method"}
+
+
+def method_label(method: str | Method) -> str:
+    """The paper's name of a method; a name that is not a method is returned as it is."""
+    try:
+        return parse_method(method).label
+    except ConfigError:
+        return str(method)
+
+
+def method_order(methods: Sequence[str]) -> list[str]:
+    """The paper's row order first, then any other methods alphabetically."""
+    known = [m for m in paper_methods() if m in methods]
+    return known + sorted(m for m in methods if m not in known)
 
 
 def avoid_control(image: jax.Array) -> jax.Array:

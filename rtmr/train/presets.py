@@ -22,15 +22,8 @@ from __future__ import annotations
 import dataclasses
 
 from rtmr.core.validation import ConfigError
-from rtmr.train.config import (
-    CurriculumConfig,
-    EnvConfig,
-    EvalConfig,
-    NetworkConfig,
-    PPOConfig,
-    Stage,
-    TrainConfig,
-)
+from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
+from rtmr.train.curriculum import CurriculumConfig, Stage
 
 PRESETS = ("smoke", "quick", "paper")
 

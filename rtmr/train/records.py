@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from rtmr.train.checkpoint import atomic_write
+from rtmr.io import atomic_write
 
 RECORDS = "metrics.jsonl"
 CSV_KINDS = ("train", "eval")

@@ -14,7 +14,7 @@ def checkpoint_policy(path: str) -> Any:
     ``(key, state, observation) -> action`` for one unbatched environment (deterministic)."""
     import jax
 
-    from rtmr.train.checkpoint import load_policy, make_act
+    from rtmr.train.policy import load_policy, make_act
 
     act = make_act(load_policy(path), deterministic=True)
 
@@ -67,7 +67,7 @@ def render(
     if not out.lower().endswith((".gif", ".png")):
         raise ConfigError(f"out={out!r} is not allowed: out must end in .gif or .png")
     if checkpoint is not None:
-        from rtmr.train.checkpoint import make_env
+        from rtmr.train.policy import make_env
 
         rt_env, params = make_env(checkpoint, delay=delay)  # the environment the run trained on
         fn = checkpoint_policy(checkpoint)

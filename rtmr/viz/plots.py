@@ -1,15 +1,15 @@
-"""Figures for the reproduction: the three metrics per method with confidence intervals, and
-learning curves per method with a band over seeds. matplotlib is imported inside the functions."""
+"""Figures: the three metrics per method with confidence intervals, and learning curves (per method
+or per run folder) with a band over seeds. They draw what they are given; matplotlib is imported
+inside the functions."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import numpy as np
 
-from rtmr.eval.paper import METHOD_LABELS, PAPER_TABLES
-from rtmr.eval.tables import COLUMNS, ENV_TITLES, aggregate, method_order
+from rtmr.train.methods import method_label, method_order
 
 
 def _pyplot():
@@ -21,57 +21,65 @@ def _pyplot():
     return plt
 
 
-def plot_metrics(env: str, results: Mapping[str, Sequence[Mapping[str, float]]], path: str, subtitle: str = "") -> None:
-    """Bar chart of success rate, collision rate and plans per episode per method.
+def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, title: str) -> None:
+    """Bar charts, one panel per metric: our means with 95% intervals per method, the paper's as
+    black diamonds with their own intervals. A bar at the axis' end (0 or 100 %) carries its value,
+    so a clipped bar cannot pass for a missing one.
 
-    Bars are means over seeds with 95% Student-t intervals (the table's numbers); the paper's
-    values are drawn as black diamonds with their own intervals.
+    Args:
+        methods: method names in row order.
+        panels: per metric, {"title", "unit" ("%" or ""), "means", "half_widths", "paper_means",
+            "paper_half_widths"} (lists over ``methods``; None where the paper has no value), as
+            ``rtmr.eval.tables.metric_panels`` makes them.
+        path: the PNG to write.
+        title: the figure's title.
     """
     plt = _pyplot()
-    methods = method_order(list(results))
-    fig, axes = plt.subplots(1, len(COLUMNS), figsize=(4.2 * len(COLUMNS), 4.2))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.2))
     x = np.arange(len(methods))
-    for col, (ax, (key, title, scale, unit)) in enumerate(zip(axes, COLUMNS)):
-        est = [aggregate(results[m])[key] for m in methods]
-        means = [e.mean * scale for e in est]
-        errs = [0.0 if math.isnan(e.half_width) else e.half_width * scale for e in est]
+    labels = [method_label(m).replace(" While ", "\nwhile ").replace("Fixed Frequency ", "Fixed ") for m in methods]
+    for ax, panel in zip(np.atleast_1d(axes), panels):
         colors = ["tab:green" if m == "full" else "tab:gray" for m in methods]
-        ax.bar(x, means, yerr=errs, color=colors, capsize=4, label="rtmr (this run)")
-        paper = [PAPER_TABLES.get(env, {}).get(m) for m in methods]
-        px = [i for i, p in enumerate(paper) if p]
+        ax.bar(x, panel["means"], yerr=panel["half_widths"], color=colors, capsize=4, label="rtmr (this run)")
+        px = [i for i, p in enumerate(panel["paper_means"]) if p is not None]
         if px:
-            ax.errorbar(px, [paper[i][2 * col] for i in px], yerr=[paper[i][2 * col + 1] for i in px],
+            ax.errorbar(px, [panel["paper_means"][i] for i in px], yerr=[panel["paper_half_widths"][i] for i in px],
                         fmt="D", color="black", capsize=3, label="paper")
-        ax.set_xticks(x, [METHOD_LABELS.get(m, m).replace(" While ", "\nwhile ").replace("Fixed Frequency ", "Fixed ") for m in methods],
-                      rotation=60, ha="right", fontsize=8)
-        ax.set_title(title)
-        if unit == "%":
+        if panel["unit"] == "%":
             ax.set_ylim(0, 100)
             ax.set_ylabel("% of episodes")
+            for i, v in enumerate(panel["means"]):
+                if v <= 0.5 or v >= 99.5:
+                    ax.annotate(f"{v:.1f}", (i, min(max(v, 0), 100)), ha="center", va="bottom" if v < 50 else "top",
+                                fontsize=7, xytext=(0, 2 if v < 50 else -2), textcoords="offset points")
         else:
             ax.set_ylabel("planner calls per episode")
+        ax.set_xticks(x, labels, rotation=60, ha="right", fontsize=8)
+        ax.set_title(panel["title"])
         ax.grid(axis="y", alpha=0.3)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=8, loc="upper right")
-    fig.suptitle(f"{ENV_TITLES.get(env, env)}: mean ± 95% CI over seeds" + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
+    handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    fig.legend(handles, legend, fontsize=8, loc="upper right")
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def plot_learning_curves(
-    env: str,
     curves: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]],
     path: str,
-    ylabel: str = "success rate",
+    title: str,
+    ylabel: str = "success rate (evaluated at each stage's δ)",
     stage_boundaries: Sequence[float] = (),
-    subtitle: str = "",
 ) -> None:
-    """One line per method (mean over seeds) with a band from the lowest to the highest seed.
+    """One line per method or run (mean over seeds) with a band from the lowest to the highest seed.
 
     Args:
-        curves: method -> list over seeds of (env steps, value) sequences; seeds are interpolated
-            onto the union of their step grids within their common range.
+        curves: method (or any label) -> list over seeds of (env steps, value) sequences; seeds are
+            interpolated onto the union of their step grids within their common range.
+        path: the PNG to write.
+        title: the figure's title.
+        ylabel: what the values are.
         stage_boundaries: env steps at which a curriculum stage starts (dashed lines).
     """
     plt = _pyplot()
@@ -89,16 +97,47 @@ def plot_learning_curves(
             continue
         ys = np.stack([np.interp(grid, s, v) for s, v in seeds])
         color = cmap(i % 10)
-        ax.plot(grid, ys.mean(0), color=color, label=f"{METHOD_LABELS.get(method, method)} (n={len(seeds)})")
+        ax.plot(grid, ys.mean(0), color=color, label=f"{method_label(method)} (n={len(seeds)})")
         if len(seeds) > 1:
             ax.fill_between(grid, ys.min(0), ys.max(0), color=color, alpha=0.15)
     for b in stage_boundaries:
         ax.axvline(b, color="black", ls="--", lw=0.8, alpha=0.6)
     ax.set_xlabel("environment steps")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"{ENV_TITLES.get(env, env)}: learning curves (band: min–max over seeds)" + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
+    ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_runs(runs: Sequence[str | Path], path: str | Path, labels: Sequence[str] | None = None,
+              metric: str = "success", title: str | None = None) -> Path:
+    """Learning curves of run folders: each run's in-training evaluations of ``metric`` (``eval/<metric>``
+    in ``metrics.jsonl``), a band over its seeds, with its curriculum's stage boundaries.
+
+        python -m rtmr.viz.plots RUN [RUN ...] --out curves.png
+    """
+    from rtmr.train.records import read_records
+
+    labels = list(labels) if labels else [Path(r).name for r in runs]
+    curves: dict[str, list[tuple[list[int], list[float]]]] = {}
+    boundaries: set[int] = set()
+    for run, label in zip(runs, labels):
+        records = read_records(Path(run))
+        boundaries |= {r["step"] for r in records if r.get("kind") == "stage" and r.get("event") == "start" and r["step"] > 0}
+        for seed in sorted({r["seed"] for r in records if r.get("kind") == "eval"}):
+            by_step = {r["step"]: r[f"eval/{metric}"] for r in records
+                       if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r}
+            steps = sorted(by_step)
+            curves.setdefault(label, []).append((steps, [by_step[s] for s in steps]))
+    plot_learning_curves(curves, str(path), title or "learning curves (band: min–max over seeds)",
+                         ylabel=f"{metric} (evaluated at each stage's δ)", stage_boundaries=sorted(boundaries))
+    return Path(path)
+
+
+if __name__ == "__main__":
+    import tyro
+
+    tyro.cli(plot_runs)

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from rtmr.core.vector import run_first_episodes
-from rtmr.train.config import CurriculumConfig, EnvConfig, EvalConfig, NetworkConfig, PPOConfig, Stage, TrainConfig
-from rtmr.train.loop import build_env, train_run, with_delay
+from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
+from rtmr.train.curriculum import CurriculumConfig, Stage
+from rtmr.train.environment import build_env, with_delay
+from rtmr.train.loop import train_run
 
 from .helpers import OPEN_ROOM, options
 

@@ -13,13 +13,14 @@ import pytest
 
 from rtmr.core.validation import ConfigError
 from rtmr.train import checkpoint as ckpt
-from rtmr.train.commands import Overrides, build_config, train
+from rtmr.cli import main as rtmr_main
+from rtmr.train.commands import parse
 from rtmr.train.loop import train_run
 from rtmr.train.records import read_records
 
 from .helpers import folder_digest, options, tiny_config, train_rows
 
-CLI_ARGS = ["--env", "toymaze", "--preset", "smoke", "--total-steps", "3840", "--checkpoint-every", "0",
+CLI_ARGS = ["--env", "toymaze", "--preset", "smoke", "--total-steps", "3840", "--checkpoint-every-s", "0",
             "--no-progress", "--no-tensorboard"]
 
 
@@ -53,7 +54,7 @@ def test_kill_9_then_resume_continues_exactly(tmp_path, subprocess_env):
     assert [r["step"] for r in rows] == list(range(128, 3841, 128))
     assert [r["delay"] for r in rows] == [2] * 10 + [10] * 10 + [20] * 10
     # The resumed run is the uninterrupted run: same config, same metrics at every iteration.
-    config = build_config("toymaze", "full", "smoke", 0, 1, True, 3840, None, None, (), None, Overrides())
+    config, _ = parse(CLI_ARGS).resolved()
     train_run(config, options(tmp_path / "reference"))
     assert rows == train_rows(read_records(tmp_path / "reference"))
 
@@ -111,15 +112,18 @@ def test_checkpoint_round_trip_and_atomic_names(finished_run):
 
 
 def test_command_line_names_a_bad_value(tmp_path, capsys):
+    def train(*args):
+        rtmr_main(["train", "--preset", "smoke", "--no-progress", *args])
+
     with pytest.raises(SystemExit) as exit_info:
-        train(env="toymaze", preset="smoke", out=tmp_path / "x", hyper=Overrides(num_envs=3), progress=False)
+        train("--env", "toymaze", "--out", str(tmp_path / "x"), "--num-envs", "3")
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
-    assert "num_envs=3 is not allowed" in err
+    assert err.startswith("rtmr train: error: ") and "num_envs=3 is not allowed" in err
     with pytest.raises(SystemExit):
-        train(env="nowhere", preset="smoke", out=tmp_path / "y", progress=False)
+        train("--env", "nowhere", "--out", str(tmp_path / "y"))
     assert "unknown environment 'nowhere'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        train(env="toymaze", method="fixed", preset="smoke", out=tmp_path / "z", progress=False)
+        train("--env", "toymaze", "--method", "fixed", "--out", str(tmp_path / "z"))
     assert "fixed-N" in capsys.readouterr().err
     assert not (tmp_path / "x").exists() and not (tmp_path / "z").exists()

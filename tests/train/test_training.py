@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from rtmr.core.validation import ConfigError
-from rtmr.train.checkpoint import load_policy, make_act, make_env
-from rtmr.train.config import Stage, stage_plans, validate
+from rtmr.train.curriculum import Stage
+from rtmr.train.policy import load_policy, make_act, make_env
 from rtmr.train.loop import Trainer, train_run
 from rtmr.train.records import read_records
 
@@ -106,9 +106,9 @@ def test_curriculum_stages_do_not_recompile():
 def test_stage_rounding_follows_brax():
     config = tiny_config(curriculum=dataclasses.replace(tiny_config().curriculum, stages=(Stage(2, 1000),)))
     config = dataclasses.replace(config, eval=dataclasses.replace(config.eval, num_evals=10))
-    (plan,) = stage_plans(config)
-    # 9 epochs after the initial evaluation, ceil(1000 / (9 * 64)) = 2 iterations each.
-    assert (plan.epochs, plan.iterations_per_epoch, plan.iterations, plan.initial_eval) == (9, 2, 18, True)
+    (stage,) = config.schedule
+    # 9 evaluation periods after the initial evaluation, ceil(1000 / (9 * 64)) = 2 iterations each.
+    assert (stage.eval_periods, stage.iterations_per_period, stage.iterations, stage.initial_eval) == (9, 2, 18, True)
 
 
 @pytest.mark.parametrize(
@@ -123,7 +123,7 @@ def test_stage_rounding_follows_brax():
 )
 def test_bad_settings_are_refused_by_name(change, field):
     with pytest.raises(ConfigError, match=field):
-        validate(change(tiny_config()))
+        change(tiny_config())
 
 
 @pytest.mark.parametrize("method", ["freeze", "fixed-3"])
@@ -149,3 +149,32 @@ def test_rollout_records_what_the_method_left_to_the_policy(method):
     else:
         assert not np.asarray(batch.plan_learned).any() and np.asarray(batch.control_learned).all()
         assert request[:, 0].sum() > 0 and request.mean() < 0.5  # scheduled, not the policy's coin flips
+
+
+def test_the_command_line_is_the_config_with_the_preset_as_defaults():
+    from rtmr.train.commands import parse
+    from rtmr.train.presets import preset
+
+    config, run = parse(["--preset", "smoke", "--env", "evade", "--learning-rate", "0.001", "--stages", "2:100",
+                         "20:300", "--options", "horizon=50", "--seed", "4", "--checkpoint-every-s", "0"]).resolved()
+    base = preset("smoke")
+    assert config.env.name == "Evade-v0" and config.env.options == {"horizon": 50}
+    assert config.ppo == dataclasses.replace(base.ppo, learning_rate=0.001) and config.network == base.network
+    assert [(s.delay, s.steps) for s in config.curriculum.stages] == [(2, 100), (20, 300)]
+    assert config.seed == 4 and config.preset == "smoke" and run.checkpoint_every_s == 0
+    assert str(run.out) == "runs/evade-full-smoke-s4"
+    # --total-steps rescales in proportion; --no-curriculum keeps one stage at the last δ.
+    config, _ = parse(["--preset", "smoke", "--total-steps", "1200", "--no-curriculum"]).resolved()
+    assert [(s.delay, s.steps) for s in config.curriculum.stages] == [(20, 1200)]
+
+
+def test_a_config_survives_its_json_form():
+    from rtmr.train.config import from_json, to_json
+
+    config = tiny_config(method="fixed-20", seed=2)
+    again = from_json(json.loads(json.dumps(to_json(config))))
+    assert again == config
+    with pytest.raises(ConfigError, match="unknown field"):
+        from_json({**to_json(config), "bogus": 1})
+    with pytest.raises(ConfigError, match="num_envs"):
+        from_json({**to_json(config), "ppo": {**to_json(config.ppo), "num_envs": 0}})
