@@ -74,3 +74,17 @@ def test_no_import_cycle_inside_rtmr():
     assert "rtmr.train.loop" in graph and "rtmr.train.ppo" in graph["rtmr.train.loop"]
     cycle = find_cycle(graph)
     assert cycle is None, " -> ".join(cycle)
+
+
+def test_no_cycle_between_subpackages():
+    graph = import_graph()
+    package = lambda m: ".".join(m.split(".")[:2])  # noqa: E731
+    packages: dict[str, set[str]] = {}
+    for module, targets in graph.items():
+        packages.setdefault(package(module), set())
+        packages[package(module)] |= {package(t) for t in targets if package(t) != package(module)}
+    for p in list(packages):
+        for t in packages[p]:
+            packages.setdefault(t, set())
+    cycle = find_cycle(packages)
+    assert cycle is None, " -> ".join(cycle)

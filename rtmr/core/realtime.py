@@ -35,7 +35,7 @@ from flax import struct
 from rtmr.core import delays as delays_lib
 from rtmr.core.batching import map_where
 from rtmr.core.interface import Environment, Transition
-from rtmr.core.validation import check_int, check_number, require
+from rtmr.core.validation import check_int, check_number
 from rtmr.core.planner import Plan
 
 

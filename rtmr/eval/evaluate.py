@@ -20,7 +20,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv, RealTimeParams
+from rtmr.core.vector import episode_keys, run_episodes, summary_name
 
 #: Root of every evaluation key; independent of the training seeds (which start from 0).
 EVAL_SEED = 2_048_000_020
@@ -29,44 +31,22 @@ EVAL_SEED = 2_048_000_020
 BatchPolicy = Callable[[jax.Array, Any, Any], jax.Array]
 
 
-def _horizon(params: RealTimeParams) -> int:
-    horizon = getattr(params.env, "horizon", None)
-    if horizon is None:
-        raise ValueError("evaluation needs the environment params to have a 'horizon' field")
-    return int(horizon)
+def horizon(params: RealTimeParams) -> int:
+    """The episode time limit the protocol runs to (the environment's ``horizon``)."""
+    value = getattr(params.env, "horizon", None)
+    if value is None:
+        raise ConfigError("evaluation needs the environment params to have a 'horizon' field")
+    return int(value)
 
 
-def make_rollout(env: RealTimeEnv, act: BatchPolicy, num_steps: int) -> Callable:
-    """A jitted function (params, episode_ids [E]) -> per-episode results [E] (dict of arrays)."""
+def make_rollout(env: RealTimeEnv, act: BatchPolicy, num_steps: int, trace: Callable | None = None) -> Callable:
+    """A jitted function (params, episode_ids [E]) -> per-episode results [E] (dict of arrays), the
+    episodes run by ``rtmr.core.vector.run_episodes`` with keys from the evaluation root
+    (``episode_keys``). ``trace``: see ``run_episodes`` (adds ``"steps"``, [T, E] per field)."""
 
     def rollout(params: RealTimeParams, episode_ids: jax.Array) -> dict[str, jax.Array]:
-        root = jax.random.key(EVAL_SEED)
-        reset_root, step_root, act_root = jax.random.split(root, 3)
-        ids = episode_ids
-        reset_keys = jax.vmap(lambda i: jax.random.fold_in(reset_root, i))(ids)
-        state = jax.vmap(env.init, in_axes=(0, None))(reset_keys, params)
-        obs = jax.vmap(env.observe, in_axes=(0, None))(state, params)
-        final = jax.vmap(env.metrics)(state)
-        n = ids.shape[0]
-        carry0 = (state, obs, jnp.zeros(n, bool), jnp.zeros(n, bool), final)
-
-        def body(carry, t):
-            state, obs, done, timed_out, final = carry
-            step_keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.fold_in(step_root, i), t))(ids)
-            act_keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.fold_in(act_root, i), t))(ids)
-            action = act(act_keys, state, obs)
-            # Finished episodes keep stepping (their results are frozen) but stop asking for plans.
-            action = jnp.where(done, action % env.n_control, action)
-            tr = env.batch_transition(step_keys, state, action, params)
-            metrics = jax.vmap(env.metrics)(tr.state)
-            ended = (tr.terminated | tr.truncated) & ~done
-            final = jax.tree.map(lambda m, f: jnp.where(ended, m, f), metrics, final)
-            timed_out = timed_out | (ended & tr.truncated & ~tr.terminated)
-            obs = jax.vmap(env.observe, in_axes=(0, None))(tr.state, params)
-            return (tr.state, obs, done | ended, timed_out, final), None
-
-        (state, _, done, timed_out, final), _ = jax.lax.scan(body, carry0, jnp.arange(num_steps))
-        return {**final, "done": done, "timeout": timed_out.astype(jnp.float32)}
+        keys = episode_keys(jax.random.key(EVAL_SEED), episode_ids)
+        return run_episodes(env, act, params, keys, num_steps, trace)
 
     return jax.jit(rollout)
 
@@ -94,7 +74,7 @@ def evaluate(
     if episodes < 1:
         raise ValueError(f"episodes={episodes} is not allowed: it must be >= 1")
     batch = min(batch, episodes)
-    rollout = make_rollout(env, act, _horizon(params))
+    rollout = make_rollout(env, act, horizon(params))
     chunks = []
     for start in range(0, episodes, batch):
         ids = jnp.arange(start, start + batch, dtype=jnp.int32)
@@ -110,16 +90,10 @@ def evaluate(
 
 
 def summarise(per_episode: dict[str, np.ndarray]) -> dict[str, float]:
-    """Rates and means over episodes. success + collision + timeout = 1 for the gridworlds."""
-    get = lambda name: np.asarray(per_episode.get(name, np.zeros_like(per_episode["success"])), np.float64)  # noqa: E731
-    return {
-        "episodes": int(len(per_episode["success"])),
-        "success_rate": float(get("success").mean()),
-        "collision_rate": float(get("collision").mean()),
-        "timeout_rate": float(get("timeout").mean()),
-        "mean_length": float(get("length").mean()),
-        "plans_per_episode": float(get("plans_requested").mean()),
-        "plans_delivered_per_episode": float(get("plans_delivered").mean()),
-        "plans_discarded_per_episode": float(get("plans_discarded").mean()),
-        "mean_return": float(get("return").mean()),
-    }
+    """Rates and means over episodes, under ``rtmr.core.vector.summary_name``'s names (those of the
+    training records too). success + collision + timeout = 1 for the gridworlds."""
+    out: dict[str, float] = {"episodes": int(len(per_episode["done"]))}
+    for name in ("success", "collision", "timeout", "length", "plans_requested", "plans_delivered",
+                 "plans_discarded", "return"):  # the tables' metrics, zero for an environment without one
+        out[summary_name(name)] = float(np.asarray(per_episode.get(name, np.zeros(out["episodes"])), np.float64).mean())
+    return out

@@ -140,8 +140,8 @@ def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], de
                 body = json.loads(path.read_text())
                 results[env].setdefault(method, []).extend({**s["summary"], "seed": s["seed"]} for s in body["seeds"])
                 # A stage's closing and the next stage's opening evaluation share a step: keep the later.
-                by_step = {r["step"]: r["eval/success"] for r in read_records(folder)
-                           if r.get("kind") == "eval" and "eval/success" in r}
+                by_step = {r["step"]: r["eval/success_rate"] for r in read_records(folder)
+                           if r.get("kind") == "eval" and "eval/success_rate" in r}
                 if by_step:
                     steps = sorted(by_step)
                     curves[env].setdefault(method, []).append((steps, [by_step[s] for s in steps]))

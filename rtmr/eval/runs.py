@@ -8,7 +8,6 @@ action is part of the policy being evaluated) and runs the evaluation protocol o
 
 from __future__ import annotations
 
-import json
 import platform
 import os
 from pathlib import Path

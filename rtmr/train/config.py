@@ -26,7 +26,7 @@ from typing import Annotated, Any
 import tyro
 
 from rtmr.core.validation import ConfigError, check_int, check_number, is_int, require
-from rtmr.train.curriculum import CurriculumConfig, Stage, StageSchedule, schedule
+from rtmr.train.curriculum import CurriculumConfig, StageSchedule, schedule
 
 
 def parse_options(items: list[str]) -> dict[str, Any]:

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import rtmr
 from rtmr.core import delays
 
+if TYPE_CHECKING:  # the config module is above this one
+    from rtmr.train.config import EnvConfig, TrainConfig
 
-def resolve_env(env: "EnvConfig") -> "EnvConfig":  # noqa: F821 - rtmr.train.config.EnvConfig
+
+def resolve_env(env: EnvConfig) -> EnvConfig:
     """``env`` with its canonical name (refused with the registered names if unknown)."""
     from rtmr import registry
 
@@ -21,7 +24,7 @@ def with_delay(params: Any, delay: int) -> Any:
     return params.replace(delay=delays.fixed(delay))
 
 
-def build_env(config: "TrainConfig", delay: int | None = None):  # noqa: F821 - rtmr.train.config.TrainConfig
+def build_env(config: TrainConfig, delay: int | None = None):
     """``(env, params)`` of ``config`` at ``delay`` (default: the first stage's δ)."""
     e = config.env
     delay = config.curriculum.stages[0].delay if delay is None else delay

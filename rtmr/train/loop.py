@@ -22,9 +22,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rtmr.core import delays
 from rtmr.core.validation import ConfigError
-from rtmr.core.vector import episode_limit, run_first_episodes
+from rtmr.core.vector import episode_limit, run_first_episodes, summary_name
 from rtmr.train import checkpoint as ckpt
 from rtmr.train.config import RunOptions, TrainConfig, to_json
 from rtmr.train.curriculum import StageSchedule
@@ -106,9 +105,7 @@ class Trainer:
             parts.append(jax.device_get(self._evaluate[chunk, deterministic](state_params, keys, env_params,
                                                                              self.method_code)))
         per_episode = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :episodes] for k in parts[0]}
-        out = {k: v.astype(np.float64).mean(axis=1) for k, v in per_episode.items() if k != "done"}
-        out["finished"] = per_episode["done"].astype(np.float64).mean(axis=1)
-        return out
+        return {summary_name(k): v.astype(np.float64).mean(axis=1) for k, v in per_episode.items()}
 
 
 def counted_eval(counts: dict[str, int], fn):
@@ -257,7 +254,7 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
         records.close()
 
 
-_SHOWN = ("success", "collision", "timeout", "length", "plans_requested", "return")
+_SHOWN = ("success_rate", "collision_rate", "timeout_rate", "mean_length", "plans_per_episode", "mean_return")
 
 
 def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, folder: RunFolder, records: Records,

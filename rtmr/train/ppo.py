@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from rtmr.core.vector import summary_name
 from rtmr.core.interface import TimeStep
 from rtmr.core.vector import VecEnv
 from rtmr.train import distribution
@@ -318,7 +319,7 @@ class PPO:
             **loss_metrics,
             "train/episodes": episodes,
             "train/reward_per_step": reward / self.steps_per_iteration,
-            **{f"train/{k}": v / denom for k, v in stats.items()},
+            **{f"train/{summary_name(k)}": v / denom for k, v in stats.items()},
         }
         new_state = TrainState(
             params=params,

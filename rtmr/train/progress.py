@@ -76,8 +76,8 @@ class Progress:
                 completed=steps,
                 stage=stage,
                 sps=f"{sps:,.0f}",
-                success=_rate(metrics, "train/success"),
-                collision=_rate(metrics, "train/collision"),
+                success=_rate(metrics, "train/success_rate"),
+                collision=_rate(metrics, "train/collision_rate"),
             )
 
     def close(self) -> None:

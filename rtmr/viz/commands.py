@@ -60,6 +60,7 @@ def render(
     import jax
 
     import rtmr
+    from rtmr.core.vector import record_episode
     from rtmr.viz import viewer
 
     if steps < 0:
@@ -76,7 +77,7 @@ def render(
         fn = scripted_policy(policy, rt_env)
     name = "checkpoint" if checkpoint is not None else policy
     title = f"{rt_env.env.name} / {name}"
-    history = viewer.run_episode(rt_env, params, fn, jax.random.key(seed), steps)
+    history = record_episode(rt_env, params, fn, jax.random.key(seed), steps)
     if out.lower().endswith(".png"):
         state, observation = history[-1]
         viewer.save_png(viewer.render_frame(rt_env, state, params, observation, title=title), out)

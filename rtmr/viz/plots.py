@@ -113,7 +113,7 @@ def plot_learning_curves(
 
 
 def plot_runs(runs: Sequence[str | Path], path: str | Path, labels: Sequence[str] | None = None,
-              metric: str = "success", title: str | None = None) -> Path:
+              metric: str = "success_rate", title: str | None = None) -> Path:
     """Learning curves of run folders: each run's in-training evaluations of ``metric`` (``eval/<metric>``
     in ``metrics.jsonl``), a band over its seeds, with its curriculum's stage boundaries.
 

@@ -8,7 +8,7 @@ delay δ of the latest request.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import jax
@@ -26,7 +26,6 @@ VIEW = (255, 160, 0)
 BLACK = (0, 0, 0)
 
 #: a policy for the renderer: (key, one RealTimeState, one RealTimeObservation) -> [] int32 action
-Policy = Callable[[jax.Array, Any, Any], jax.Array]
 
 
 def _font(size: int):
@@ -160,32 +159,6 @@ def render_frame(env: Any, state: Any, params: Any, observation: Any | None = No
         frame.paste(im, (x, y + label))
         draw.rectangle([x - 1, y + label - 1, x + tile, y + label + tile], outline=GRAY)
     return frame
-
-
-def run_episode(env: Any, params: Any, policy: Policy, key: jax.Array, steps: int) -> list[tuple[Any, Any]]:
-    """Step one episode (at most ``steps`` steps, stopping when it ends).
-
-    Returns:
-        [(state, observation)] on the host, from the reset through the final step.
-    """
-    step = jax.jit(env.step)
-    act = jax.jit(policy)
-    key_reset, key = jax.random.split(key)
-    ts = jax.jit(env.reset)(key_reset, params)
-    out = [jax.device_get((ts.state, ts.observation))]
-    for _ in range(steps):
-        key, key_act, key_step = jax.random.split(key, 3)
-        action = act(key_act, ts.state, ts.observation)
-        ts = step(key_step, ts.state, action, params)
-        out.append(jax.device_get((ts.state, ts.observation)))
-        if bool(ts.done):
-            break
-    return out
-
-
-def render_episode(env: Any, params: Any, policy: Policy, key: jax.Array, steps: int, title: str = "") -> list:
-    """Frames (PIL images) of one episode, from the reset to its end or ``steps`` steps."""
-    return [render_frame(env, s, params, o, title=title) for s, o in run_episode(env, params, policy, key, steps)]
 
 
 def save_gif(frames: Sequence[Any], path: str, fps: float = 10.0) -> None:

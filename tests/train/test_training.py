@@ -56,7 +56,7 @@ def test_run_folder_layout(tmp_path):
     assert [r["step"] for r in records if r["kind"] == "train"] == [64, 128, 192, 256, 320, 384]
     final = json.loads((out / "final_eval.json").read_text())
     assert final["delay"] == 20 and final["episodes_per_seed"] == 4
-    assert set(final["mean"]) >= {"success", "length", "plans_requested", "finished"}
+    assert set(final["mean"]) >= {"success_rate", "mean_length", "plans_per_episode", "finished"}
     assert list((out / "tb" / "seed0").glob("events.out.tfevents.*"))
 
     # The trained policy loads back for evaluation, with its env.

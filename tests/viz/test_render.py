@@ -9,6 +9,7 @@ from PIL import Image
 
 import rtmr
 from rtmr.core.validation import ConfigError
+from rtmr.core.vector import record_episode
 from rtmr.viz import commands, viewer
 
 
@@ -16,7 +17,7 @@ from rtmr.viz import commands, viewer
 def episode():
     env, params = rtmr.make("Warehouse-v0", delay=2)
     policy = commands.scripted_policy("heuristic", env)
-    history = viewer.run_episode(env, params, policy, jax.random.key(0), steps=6)
+    history = record_episode(env, params, policy, jax.random.key(0), steps=6)
     return env, params, history
 
 
