@@ -24,6 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from rtmr.core.interface import Environment
 from rtmr.core.realtime import RealTimeEnv
 from rtmr.core.vector import VecEnv
 from rtmr.envs.toy_maze import ToyMaze
@@ -47,9 +48,11 @@ class _PlanEveryStep:
         self.num_actions = env.num_actions
 
     def __getattr__(self, name):
-        if name == "batch_transition":
-            raise AttributeError(name)
         return getattr(self._env, name)
+
+    def batch_transition(self, keys, states, actions, params):
+        """The ``Environment`` default (vmap of the lax.cond ``transition``), not the compacted one."""
+        return Environment.batch_transition(self, keys, states, actions, params)
 
 
 def time_scenario(vec, params, policy, steps: int, batch: int) -> dict:

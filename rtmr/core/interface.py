@@ -20,6 +20,10 @@ wrappers can interleave their own work between them (the real-time wrapper deliv
     observe(state, params)                  -> observation
     metrics(state)                          -> dict           # running per-episode totals
 
+``batch_transition(keys, states, actions, params)`` is ``transition`` over a leading batch axis;
+it defaults to ``jax.vmap(transition)``, and an environment overrides it where a batch can be
+stepped more cheaply (the real-time wrapper computes plans only where one is delivered).
+
 Termination (the task ended: success or collision) and truncation (the time limit) are separate
 signals. ``metrics`` are running totals for the episode the state belongs to; on the step an
 episode ends they are that episode's final values, so trainers and evaluators read them where
@@ -96,6 +100,11 @@ class Environment(Generic[State, Params]):
 
     def transition(self, key: jax.Array, state: State, action: jax.Array, params: Params) -> Transition:
         raise NotImplementedError
+
+    def batch_transition(self, keys: jax.Array, states: State, actions: jax.Array, params: Params) -> Transition:
+        """``transition`` over a batch: ``keys``, ``states`` and ``actions`` have a leading [B]
+        axis, ``params`` is shared. Default: ``jax.vmap`` of ``transition``."""
+        return jax.vmap(self.transition, in_axes=(0, 0, 0, None))(keys, states, actions, params)
 
     def observe(self, state: State, params: Params) -> Any:
         raise NotImplementedError

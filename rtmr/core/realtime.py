@@ -197,7 +197,8 @@ class RealTimeEnv(Environment):
         return adv.transition.replace(state=new.replace(plan=plan))
 
     def batch_transition(self, keys: jax.Array, states: RealTimeState, actions: jax.Array, params: RealTimeParams) -> Transition:
-        """``transition`` over a batch [B], computing plans only for the environments receiving one."""
+        """``transition`` over a batch [B], computing plans only for the environments receiving one
+        (overrides the vmap default of ``Environment.batch_transition``)."""
         adv = jax.vmap(self.advance, in_axes=(0, 0, 0, None))(keys, states, actions, params)
         new = adv.transition.state
         plans = map_where(

@@ -45,11 +45,7 @@ class VecEnv:
     def step(self, key: jax.Array, state: Any, action: jax.Array, params: Any) -> TimeStep:
         """Step every environment; finished ones restart. Returns a TimeStep with leading [B]."""
         keys = jax.random.split(key, (2, self.num_envs))
-        batch_transition = getattr(self.env, "batch_transition", None)
-        if batch_transition is None:
-            tr = jax.vmap(self.env.transition, in_axes=(0, 0, 0, None))(keys[0], state, action, params)
-        else:
-            tr = batch_transition(keys[0], state, action, params)
+        tr = self.env.batch_transition(keys[0], state, action, params)
         metrics = jax.vmap(self.env.metrics)(tr.state)
         done = jnp.logical_or(tr.terminated, tr.truncated)
         state = map_where(lambda k: self.env.init(k, params), done, keys[1], tr.state, self.reset_chunk)
