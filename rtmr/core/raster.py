@@ -116,23 +116,6 @@ def polyline(
     return jnp.zeros((n, n), jnp.float32).at[rows, cols].set(1.0, mode="drop")
 
 
-def crop(grid: jax.Array, top_left: jax.Array, n: int, fill: float | bool = 0) -> jax.Array:
-    """The ``n × n`` window of ``grid`` whose top-left cell is ``top_left`` (x, y).
-
-    Cells outside the grid read ``fill``.
-
-    Args:
-        grid: [H, W] array indexed [y, x].
-        top_left: [2] int32 (x, y), may be negative or beyond the grid.
-        n: static window size.
-
-    Returns:
-        [n, n] array of grid's dtype.
-    """
-    padded = jnp.pad(grid, n, constant_values=fill)
-    return jax.lax.dynamic_slice(padded, (top_left[1] + n, top_left[0] + n), (n, n))
-
-
 def to_uint8(coverage: jax.Array) -> jax.Array:
     """Coverage in [0, 1] -> uint8 0..255 (rounded)."""
     return jnp.round(jnp.clip(coverage, 0.0, 1.0) * 255).astype(jnp.uint8)

@@ -31,11 +31,5 @@ def test_polyline_is_continuous_and_clipped_to_the_window():
     assert raster.polyline(pts, jnp.int32(0), jnp.zeros(2), 1.0, 10).sum() == 0
 
 
-def test_crop_reads_fill_outside_the_grid():
-    grid = jnp.arange(16).reshape(4, 4)
-    out = np.asarray(raster.crop(grid, jnp.array([-1, 2]), 3, fill=-1))
-    np.testing.assert_array_equal(out, [[-1, 8, 9], [-1, 12, 13], [-1, -1, -1]])
-
-
 def test_to_uint8():
     np.testing.assert_array_equal(np.asarray(raster.to_uint8(jnp.array([0.0, 0.5, 1.0, 2.0]))), [0, 128, 255, 255])
