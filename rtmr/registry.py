@@ -2,12 +2,15 @@
 
 Each registered name maps to an environment class. Overrides are routed by name to where they
 belong: the wrapper's params (``delay``, ``plan_cost``), the wrapper itself (``plan_chunk``), the
-environment's constructor (static, shape-defining settings) or its ``default_params`` (tunable,
-traced settings). An unknown name or override is refused with the list of what is allowed.
+environment's constructor (static, shape-defining settings: its keyword parameters) or its
+``default_params`` (tunable, traced settings: the fields of its ``config_class``, or where it has
+none the keyword parameters of ``default_params``). An unknown name or override is refused with
+the list of what is allowed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 from collections.abc import Callable
 from typing import Any
@@ -33,6 +36,13 @@ def _keywords(fn: Callable) -> list[str]:
     return [p for p in inspect.signature(fn).parameters if p != "self"]
 
 
+def _tunable(cls: type) -> list[str]:
+    """The settings ``cls.default_params`` accepts."""
+    if cls.config_class is not None:
+        return [f.name for f in dataclasses.fields(cls.config_class)]
+    return _keywords(cls.default_params)
+
+
 def canonical(name: str) -> str:
     """The registered spelling of ``name`` (case-insensitive, "-v0" optional); ConfigError if unknown."""
     return _canonical(name)
@@ -45,7 +55,7 @@ def settings(name: str) -> dict[str, list[str]]:
     return {
         "wrapper": list(_WRAPPER_PARAMS) + list(_WRAPPER_STATIC),
         "static": _keywords(cls.__init__),
-        "tunable": _keywords(cls.default_params),
+        "tunable": _tunable(cls),
     }
 
 
@@ -54,7 +64,7 @@ def make(name: str, **overrides: Any) -> tuple[RealTimeEnv, RealTimeParams]:
     key = _canonical(name)
     cls = _REGISTRY[key]()
     static_keys = _keywords(cls.__init__)
-    param_keys = _keywords(cls.default_params)
+    param_keys = _tunable(cls)
     allowed = list(_WRAPPER_PARAMS) + list(_WRAPPER_STATIC) + static_keys + param_keys
     unknown = [k for k in overrides if k not in allowed]
     if unknown:

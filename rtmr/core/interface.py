@@ -32,7 +32,7 @@ episode ends they are that episode's final values, so trainers and evaluators re
 
 from __future__ import annotations
 
-from typing import Any, Generic, TypeVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 import jax
 import jax.numpy as jnp
@@ -87,6 +87,10 @@ class Environment(Generic[State, Params]):
 
     #: number of discrete actions
     num_actions: int
+    #: the frozen dataclass of tunable settings that ``default_params(**settings)`` validates and
+    #: turns into params, or None where ``default_params``'s keyword parameters are the settings
+    #: (``rtmr.make`` routes overrides by either)
+    config_class: ClassVar[type | None] = None
 
     @property
     def name(self) -> str:

@@ -6,22 +6,26 @@ Obstacles: K disks of radius 6 that move in random bursts (``rtmr.envs.gridworld
 idle blob starts with probability ``obstacle_move_prob`` per step, for 5-20 steps, 1 unit per
 step in one of the four axis directions, never into the boundary walls. Blobs may overlap each
 other and the goal.
-Reward, termination, truncation and planner: ``rtmr.envs.gridworld.env``.
+Reward, termination and truncation: ``rtmr.envs.gridworld.env``; planner: ``rtmr.envs.gridworld.lattice``;
+start states: ``rtmr.envs.gridworld.generator`` and this package's ``generator``; settings: ``EvadeConfig``.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from rtmr.core.validation import check_int, check_number, require
+from rtmr.envs.evade.generator import blob_starts
 from rtmr.envs.gridworld import geometry, motion
-from rtmr.envs.gridworld.env import GridWorld, check_float, check_int, pick_clear, shared_params
+from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.geometry import CELL
 from rtmr.envs.gridworld.motion import Burst
-from rtmr.envs.gridworld.types import GridWorldParams, GridWorldState
-from rtmr.core.validation import require
+from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState, ordered
 
 #: blob radius, world units (Table 4)
 BLOB_RADIUS = 6.0
@@ -37,11 +41,36 @@ def open_layout(size: int = 160) -> tuple[str, ...]:
 
 @struct.dataclass
 class EvadeParams(GridWorldParams):
-    """``GridWorldParams`` plus the blobs' bursts (Table 4)."""
+    """``GridWorldParams`` plus the blobs' bursts: the fields of ``EvadeConfig``."""
 
-    obstacle_move_prob: jax.Array  # [] float32, P(an idle blob starts moving) per step
-    obstacle_move_min: jax.Array  # [] int32, shortest blob burst, steps
-    obstacle_move_max: jax.Array  # [] int32, longest blob burst, steps
+    obstacle_move_prob: jax.Array  # [] float32
+    obstacle_move_min: jax.Array  # [] int32
+    obstacle_move_max: jax.Array  # [] int32
+
+
+@dataclasses.dataclass(frozen=True)
+class EvadeConfig(GridWorldConfig):
+    """Evade's tunable settings: ``GridWorldConfig`` with Evade's goal bursts, plus the blobs'."""
+
+    params_class = EvadeParams
+
+    goal_move_min: int = 5
+    """Shortest goal burst, steps (Table 4: 5)."""
+    goal_move_max: int = 10
+    """Longest goal burst, steps, >= ``goal_move_min`` (Table 4: 10)."""
+    obstacle_move_prob: float = 0.25
+    """P(an idle blob starts a burst) per step (Table 4: 0.25)."""
+    obstacle_move_min: int = 5
+    """Shortest blob burst, steps (Table 4: 5)."""
+    obstacle_move_max: int = 20
+    """Longest blob burst, steps, >= ``obstacle_move_min`` (Table 4: 20)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._set("obstacle_move_prob", check_number("obstacle_move_prob", self.obstacle_move_prob, 0.0, 1.0))
+        self._set("obstacle_move_min", check_int("obstacle_move_min", self.obstacle_move_min, 1))
+        self._set("obstacle_move_max", check_int("obstacle_move_max", self.obstacle_move_max, 1))
+        ordered(self, "obstacle_move_min", "obstacle_move_max")
 
 
 class Evade(GridWorld):
@@ -49,6 +78,7 @@ class Evade(GridWorld):
 
     obstacle_kind = "disk"
     obstacle_size = BLOB_RADIUS
+    config_class = EvadeConfig
 
     def __init__(
         self,
@@ -64,10 +94,7 @@ class Evade(GridWorld):
             layout: walls as text rows, one character per 2 × 2-unit cell, ``'#'`` a wall; None is
                 the paper's 160 × 160 open area with boundary walls.
             num_obstacles: K blobs.
-            view_size: N, observation side in pixels (2 units each).
-            plan_capacity: most waypoints a plan holds.
-            plan_resolution: planner lattice spacing in units (2 or 4).
-            start_candidates: candidate positions drawn per start position at reset.
+            view_size, plan_capacity, plan_resolution, start_candidates: see ``GridWorld``.
         """
         walls = geometry.parse_layout(open_layout() if layout is None else layout)
         super().__init__(walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates)
@@ -77,49 +104,10 @@ class Evade(GridWorld):
         self.blob_free = jnp.asarray(blob_free)  # [H + 1, W + 1] bool, where a blob centre may be
         self.blob_cells = jnp.asarray(cells if len(cells) else np.zeros((1, 2), np.int32))  # [Fb, 2]
 
-    def default_params(
-        self,
-        horizon: int = 500,
-        goal_move_prob: float = 0.25,
-        goal_move_min: int = 5,
-        goal_move_max: int = 10,
-        obstacle_move_prob: float = 0.25,
-        obstacle_move_min: int = 5,
-        obstacle_move_max: int = 20,
-        success_reward: float = 1.0,
-        collision_reward: float = -1.0,
-        progress_weight: float = 4.0,
-        start_distance: float = 48.0,
-        obstacle_clearance: float = 16.0,
-        plan_margin: int = 2,
-    ) -> EvadeParams:
-        """Validated params; the defaults are the paper's (Table 4) where it gives them."""
-        shared = shared_params(
-            horizon=horizon,
-            goal_move_prob=goal_move_prob,
-            goal_move_min=goal_move_min,
-            goal_move_max=goal_move_max,
-            success_reward=success_reward,
-            collision_reward=collision_reward,
-            progress_weight=progress_weight,
-            start_distance=start_distance,
-            obstacle_clearance=obstacle_clearance,
-            plan_margin=plan_margin,
-        )
-        move_prob = check_float("obstacle_move_prob", obstacle_move_prob, 0.0, 1.0)
-        move_min = check_int("obstacle_move_min", obstacle_move_min, 1)
-        move_max = check_int("obstacle_move_max", obstacle_move_max, 1)
-        require(obstacle_move_max >= obstacle_move_min, "obstacle_move_max", obstacle_move_max,
-                f"an integer >= obstacle_move_min ({obstacle_move_min})")
-        return EvadeParams(**shared, obstacle_move_prob=move_prob, obstacle_move_min=move_min, obstacle_move_max=move_max)
-
     def init_obstacles(self, key: jax.Array, agent: jax.Array, params: EvadeParams) -> Burst:
         """Idle blobs, each the first of ``start_candidates`` free draws clear of the agent."""
-        k, m = self.num_obstacles, self.start_candidates
-        bits = jax.random.bits(key, (k, m + 1), jnp.uint32)
-        draws = motion.int_from_bits(bits[:, :m], 0, self.blob_cells.shape[0] - 1)
-        positions = pick_clear(self.blob_cells[draws], agent, params.obstacle_clearance)
-        return motion.idle(positions.reshape(k, 2), bits[:, m])
+        return blob_starts(key, agent, self.blob_cells, self.num_obstacles, self.start_candidates,
+                           params.obstacle_clearance)
 
     def move_obstacles(self, key: jax.Array, obstacles: Burst, params: EvadeParams) -> Burst:
         return motion.burst_step(

@@ -21,15 +21,13 @@ Stay and for a blocked move, and it does not reward surviving or ending an episo
 potential-based term: ``docs/environments.md``). The plan cost r^p is the real-time wrapper's,
 not the environment's.
 
-The planner f (``plan``) runs a breadth-first search over the agent's configuration space: nodes
-are agent centres on a ``plan_resolution``-unit lattice, one node per agent move at the default
-resolution of 2. A node is free when the agent's square there overlaps no wall (a table built at
-construction) and no obstacle, where it was at request time, grown by ``plan_margin`` units.
+Start states: ``rtmr.envs.gridworld.generator``. Planner f: ``rtmr.envs.gridworld.lattice``.
+Tunable settings, their defaults and validation: ``rtmr.envs.gridworld.types.GridWorldConfig``.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -39,11 +37,12 @@ from rtmr.core import raster
 from rtmr.core.interface import MOVES, NUM_CONTROLS, Transition
 from rtmr.core import validation
 from rtmr.core.validation import require
-from rtmr.core.planner import Plan, check_capacity, empty_plan, grid_shortest_path
+from rtmr.core.planner import Plan, check_capacity, empty_plan
 from rtmr.core.realtime import PlanningEnvironment
-from rtmr.envs.gridworld import geometry, motion, observation
+from rtmr.envs.gridworld import generator, geometry, motion, observation
 from rtmr.envs.gridworld.geometry import AGENT_HALF, AGENT_SPEED, CELL, GOAL_HALF
-from rtmr.envs.gridworld.types import GridWorldParams, GridWorldState
+from rtmr.envs.gridworld.lattice import Lattice
+from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState
 
 
 class GridWorld(PlanningEnvironment):
@@ -54,13 +53,15 @@ class GridWorld(PlanningEnvironment):
     Right, Left, Stay). Reward, termination and truncation: see the module docstring.
 
     Subclasses set ``obstacle_kind`` (``"box"``: squares of half side ``obstacle_size``;
-    ``"disk"``: disks of radius ``obstacle_size``) and implement ``init_obstacles`` and
-    ``move_obstacles``.
+    ``"disk"``: disks of radius ``obstacle_size``) and ``config_class`` (their tunable settings),
+    and implement ``init_obstacles`` and ``move_obstacles``.
     """
 
     num_actions = NUM_CONTROLS
     obstacle_kind: str = "box"
     obstacle_size: float = 2.0
+    #: the tunable settings: ``default_params(**settings)`` is ``config_class(**settings).params()``
+    config_class: ClassVar[type[GridWorldConfig]] = GridWorldConfig
 
     def __init__(
         self,
@@ -109,11 +110,8 @@ class GridWorld(PlanningEnvironment):
 
         if self.obstacle_kind == "disk":
             self.disk_stamp = observation.disk_stamp(self.obstacle_size)  # separable pixel coverage
-        r = plan_resolution
-        self.plan_free_np = agent_free[: self.height : r, : self.width : r].copy()  # [Hn, Wn] nodes at r * (i, j)
-        self.plan_free = jnp.asarray(self.plan_free_np)
-        self.node_x = jnp.arange(self.plan_free_np.shape[1], dtype=jnp.int32) * r  # [Wn] node centres
-        self.node_y = jnp.arange(self.plan_free_np.shape[0], dtype=jnp.int32) * r  # [Hn]
+        self.lattice = Lattice(agent_free, self.height, self.width, plan_resolution, plan_capacity,
+                               self.obstacle_kind, self.obstacle_size)
 
     # --- hooks -------------------------------------------------------------------------------
 
@@ -139,47 +137,17 @@ class GridWorld(PlanningEnvironment):
             return observation.box_coverage(positions, self.obstacle_size, origin, self.view_size)
         return observation.stamp_coverage(positions, self.disk_stamp, origin, self.view_size)
 
-    def blocked_nodes(self, obstacles: jax.Array, margin: jax.Array) -> jax.Array:
-        """[Hn, Wn] bool planner nodes where the agent would overlap an obstacle grown by ``margin``."""
-        dx = jnp.abs(self.node_x[None, :] - obstacles[:, 0:1]).astype(jnp.float32)  # [K, Wn]
-        dy = jnp.abs(self.node_y[None, :] - obstacles[:, 1:2]).astype(jnp.float32)  # [K, Hn]
-        margin = jnp.asarray(margin, jnp.float32)
-        if self.obstacle_kind == "box":
-            reach = AGENT_HALF + self.obstacle_size + margin
-            near_x = (dx < reach).astype(jnp.float32)
-            near_y = (dy < reach).astype(jnp.float32)
-            return jnp.einsum("kr,kc->rc", near_y, near_x) > 0.5
-        gx = jnp.maximum(dx - AGENT_HALF, 0.0) ** 2
-        gy = jnp.maximum(dy - AGENT_HALF, 0.0) ** 2
-        inside = gy[:, :, None] + gx[:, None, :] < (self.obstacle_size + margin) ** 2
-        return jnp.any(inside, axis=0)
-
     # --- the Environment contract ------------------------------------------------------------
 
+    def default_params(self, **settings: Any) -> GridWorldParams:
+        """Validated traced params: ``config_class(**settings).params()`` (see ``types``)."""
+        return self.config_class(**settings).params()
+
     def init(self, key: jax.Array, params: GridWorldParams) -> GridWorldState:
-        """A start state: agent and goal in free space at least ``start_distance`` apart (when one
-        of ``start_candidates`` goal draws allows it, else the farthest draw), obstacles clear of
-        the agent."""
-        key_starts, key_obstacles = jax.random.split(key)
-        n_starts = self.start_cells.shape[0]
-        m = self.start_candidates
-        bits = jax.random.bits(key_starts, (m + 2,), jnp.uint32)
-        agent = self.start_cells[motion.int_from_bits(bits[0], 0, n_starts - 1)]
-        candidates = self.start_cells[motion.int_from_bits(bits[1 : m + 1], 0, n_starts - 1)]
-        goal = pick_far(candidates, agent, params.start_distance)
-        obstacles = self.init_obstacles(key_obstacles, agent, params)
-        false = jnp.zeros((), bool)
-        return GridWorldState(
-            agent=agent,
-            goal=motion.idle(goal, bits[m + 1]),
-            obstacles=obstacles,
-            previous_obstacles=obstacles.position,
-            t=jnp.zeros((), jnp.int32),
-            success=false,
-            collision=false,
-            timeout=false,
-            episode_return=jnp.zeros((), jnp.float32),
-        )
+        """A start state (``generator.start_state``): agent and goal in free space at least
+        ``start_distance`` apart (when one of ``start_candidates`` goal draws allows it, else the
+        farthest draw), obstacles clear of the agent."""
+        return generator.start_state(key, self.start_cells, self.start_candidates, params, self.init_obstacles)
 
     def transition(self, key: jax.Array, state: GridWorldState, action: jax.Array, params: GridWorldParams) -> Transition:
         key_goal, key_obstacles = jax.random.split(key)
@@ -237,40 +205,14 @@ class GridWorld(PlanningEnvironment):
         return empty_plan(self.plan_capacity)
 
     def plan_grid(self, state: GridWorldState, params: GridWorldParams) -> tuple[jax.Array, jax.Array, jax.Array]:
-        """The planner's search problem for ``state``.
-
-        Returns:
-            free [Hn, Wn] bool nodes, start [2] int32 node and goal [2] int32 node (forced free).
-        """
-        start = self.nearest_node(state.agent)
-        goal = self.nearest_node(state.goal.position)
-        free = self.plan_free & ~self.blocked_nodes(state.obstacles.position, params.plan_margin)
-        return free.at[goal[1], goal[0]].set(True), start, goal
-
-    def nearest_node(self, position: jax.Array) -> jax.Array:
-        """The planner node nearest ``position`` whose agent square is clear of walls, [2] int32.
-
-        Among the up to four lattice nodes around ``position`` (all within ``plan_resolution - 1``
-        units on each axis, so the agent there overlaps a 4 × 4 square at ``position``) it prefers
-        a wall-free one; the goal's square is wall-free, so at resolution 2 one always is.
-        """
-        r = self.plan_resolution
-        lo = position // r
-        hi = (position + r - 1) // r
-        corners = jnp.stack([lo, jnp.stack([hi[0], lo[1]]), jnp.stack([lo[0], hi[1]]), hi])  # [4, 2]
-        hn, wn = self.plan_free_np.shape
-        corners = jnp.clip(corners, 0, jnp.array([wn - 1, hn - 1]))
-        clear = self.plan_free[corners[:, 1], corners[:, 0]]
-        d2 = jnp.sum((corners * r - position) ** 2, axis=-1)
-        return corners[jnp.argmin(jnp.where(clear, d2, d2 + 4 * r * r))]
+        """The planner's search problem for ``state``: free [Hn, Wn] bool nodes, start [2] int32
+        node and goal [2] int32 node (forced free); see ``lattice.Lattice.grid``."""
+        return self.lattice.grid(state.agent, state.goal.position, state.obstacles.position, params.plan_margin)
 
     def plan(self, state: GridWorldState, params: GridWorldParams) -> Plan:
         """f(s): the shortest agent path to the goal avoiding walls and the obstacles as they are in
         ``state`` (grown by ``plan_margin``); waypoints are agent centres in world units."""
-        free, start, goal = self.plan_grid(state, params)
-        path = grid_shortest_path(free, start, goal, self.plan_capacity)
-        waypoints = (path.cells * self.plan_resolution).astype(jnp.float32)
-        return Plan(waypoints=waypoints, count=path.count, partial=~path.reached)
+        return self.lattice.plan(state.agent, state.goal.position, state.obstacles.position, params.plan_margin)
 
     def view_origin(self, agent: jax.Array) -> jax.Array:
         """[2] int32 world (x, y) of the top-left corner of the agent's view."""
@@ -294,58 +236,3 @@ class GridWorld(PlanningEnvironment):
         # than interleaving the (already uint8) wall crop into a uint8 stack.
         return raster.to_uint8(jnp.stack([obstacles[0], obstacles[1], goal, walls, line], axis=-1))
 
-
-def pick_far(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
-    """The first of ``candidates`` ([M, 2]) at least ``distance`` from ``anchor``, else the farthest."""
-    d = jnp.linalg.norm((candidates - anchor).astype(jnp.float32), axis=-1)
-    ok = d >= distance
-    return candidates[jnp.where(jnp.any(ok), jnp.argmax(ok), jnp.argmax(d))]
-
-
-def pick_clear(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
-    """Per row of ``candidates`` ([K, M, 2]): the first at least ``distance`` from ``anchor``, else
-    the farthest. Returns [K, 2]."""
-    return jax.vmap(pick_far, in_axes=(0, None, None))(candidates, anchor, distance)
-
-
-def check_int(field: str, value: Any, low: int, high: int | None = None) -> jax.Array:
-    """Validate an integer setting in ``[low, high]``; returns it as a [] int32 array."""
-    return jnp.int32(validation.check_int(field, value, low, high))
-
-
-def check_float(field: str, value: Any, low: float, high: float) -> jax.Array:
-    """Validate a number in ``[low, high]``; [] float32."""
-    low_ = None if low == float("-inf") else low
-    high_ = None if high == float("inf") else high
-    return jnp.float32(validation.check_number(field, value, low_, high_))
-
-
-def shared_params(
-    *,
-    horizon: int,
-    goal_move_prob: float,
-    goal_move_min: int,
-    goal_move_max: int,
-    success_reward: float,
-    collision_reward: float,
-    progress_weight: float,
-    start_distance: float,
-    obstacle_clearance: float,
-    plan_margin: int,
-) -> dict[str, jax.Array]:
-    """Validated fields of ``GridWorldParams`` (each refused with a message naming it)."""
-    inf = float("inf")
-    values = dict(
-        horizon=check_int("horizon", horizon, 1),
-        goal_move_prob=check_float("goal_move_prob", goal_move_prob, 0.0, 1.0),
-        goal_move_min=check_int("goal_move_min", goal_move_min, 1),
-        goal_move_max=check_int("goal_move_max", goal_move_max, 1),
-        success_reward=check_float("success_reward", success_reward, -inf, inf),
-        collision_reward=check_float("collision_reward", collision_reward, -inf, 0.0),
-        progress_weight=check_float("progress_weight", progress_weight, 0.0, inf),
-        start_distance=check_float("start_distance", start_distance, 0.0, inf),
-        obstacle_clearance=check_float("obstacle_clearance", obstacle_clearance, 0.0, inf),
-        plan_margin=check_int("plan_margin", plan_margin, 0),
-    )
-    require(goal_move_max >= goal_move_min, "goal_move_max", goal_move_max, f"an integer >= goal_move_min ({goal_move_min})")
-    return values

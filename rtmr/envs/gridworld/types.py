@@ -1,29 +1,98 @@
-"""State and tunable parameters shared by the gridworlds (Warehouse, Evade)."""
+"""Settings, traced params and state of the gridworlds (Warehouse, Evade).
+
+``GridWorldConfig`` is the one place the tunable settings are named, defaulted (the paper's
+Table 4 where it gives a value), documented and validated; ``config.params()`` is the traced
+``GridWorldParams`` that ``jax.jit`` sees, so one compiled step serves every value. An
+environment's ``default_params(**settings)`` is ``config_class(**settings).params()``. The
+reasoning behind the defaults: ``docs/environments.md``.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from typing import Any, ClassVar
 
 import jax
+import jax.numpy as jnp
 from flax import struct
 
+from rtmr.core.validation import check_int, check_number, require
 from rtmr.envs.gridworld.motion import Burst
 
 
 @struct.dataclass
 class GridWorldParams:
-    """Tunable (traced) settings shared by both gridworlds; defaults are the paper's Table 4."""
+    """Tunable (traced) settings shared by both gridworlds; the fields of ``GridWorldConfig``."""
 
-    horizon: jax.Array  # [] int32, steps before truncation (Table 4: 500)
-    goal_move_prob: jax.Array  # [] float32, P(an idle goal starts moving) per step (Table 4: 0.25)
-    goal_move_min: jax.Array  # [] int32, shortest goal burst, steps
-    goal_move_max: jax.Array  # [] int32, longest goal burst, steps
-    success_reward: jax.Array  # [] float32, R_e on reaching the goal without collision
-    collision_reward: jax.Array  # [] float32, R_e on touching an obstacle (a penalty: <= 0)
-    progress_weight: jax.Array  # [] float32, scale of the progress term (the agent's approach to the goal); 0 = off
-    start_distance: jax.Array  # [] float32, least agent-goal centre distance at reset, units
-    obstacle_clearance: jax.Array  # [] float32, least agent-obstacle centre distance at reset, units
-    plan_margin: jax.Array  # [] int32, units the planner keeps between the agent and obstacles
+    horizon: jax.Array  # [] int32
+    goal_move_prob: jax.Array  # [] float32
+    goal_move_min: jax.Array  # [] int32
+    goal_move_max: jax.Array  # [] int32
+    success_reward: jax.Array  # [] float32
+    collision_reward: jax.Array  # [] float32
+    progress_weight: jax.Array  # [] float32
+    start_distance: jax.Array  # [] float32
+    obstacle_clearance: jax.Array  # [] float32
+    plan_margin: jax.Array  # [] int32
+
+
+@dataclasses.dataclass(frozen=True)
+class GridWorldConfig:
+    """The tunable settings of a gridworld, validated on construction (``ConfigError`` naming the
+    field). Integer fields become [] int32 params, number fields [] float32."""
+
+    params_class: ClassVar[type] = GridWorldParams
+
+    horizon: int = 500
+    """Steps before the episode is truncated (Table 4: 500)."""
+    goal_move_prob: float = 0.25
+    """P(an idle goal starts a burst) per step (Table 4: 0.25)."""
+    goal_move_min: int = 10
+    """Shortest goal burst, steps (Table 4: Warehouse 10, Evade 5)."""
+    goal_move_max: int = 20
+    """Longest goal burst, steps, >= ``goal_move_min`` (Table 4: Warehouse 20, Evade 10)."""
+    success_reward: float = 1.0
+    """R_e on reaching the goal without collision."""
+    collision_reward: float = -1.0
+    """R_e on touching an obstacle (a penalty: <= 0)."""
+    progress_weight: float = 4.0
+    """Scale of the progress term (the agent's approach to the goal); 0 turns it off."""
+    start_distance: float = 48.0
+    """Least agent-goal centre distance at reset, units (when a candidate allows it)."""
+    obstacle_clearance: float = 16.0
+    """Least agent-obstacle centre distance at reset, units (when a candidate allows it)."""
+    plan_margin: int = 2
+    """Units the planner keeps between the agent and the obstacles."""
+
+    def __post_init__(self) -> None:
+        self._set("horizon", check_int("horizon", self.horizon, 1))
+        self._set("goal_move_prob", check_number("goal_move_prob", self.goal_move_prob, 0.0, 1.0))
+        self._set("goal_move_min", check_int("goal_move_min", self.goal_move_min, 1))
+        self._set("goal_move_max", check_int("goal_move_max", self.goal_move_max, 1))
+        self._set("success_reward", check_number("success_reward", self.success_reward))
+        self._set("collision_reward", check_number("collision_reward", self.collision_reward, None, 0.0))
+        self._set("progress_weight", check_number("progress_weight", self.progress_weight, 0.0))
+        self._set("start_distance", check_number("start_distance", self.start_distance, 0.0))
+        self._set("obstacle_clearance", check_number("obstacle_clearance", self.obstacle_clearance, 0.0))
+        self._set("plan_margin", check_int("plan_margin", self.plan_margin, 0))
+        ordered(self, "goal_move_min", "goal_move_max")
+
+    def _set(self, field: str, value: Any) -> None:
+        """Store the validated (plain ``int`` or ``float``) value of ``field``."""
+        object.__setattr__(self, field, value)
+
+    def params(self) -> Any:
+        """The traced params (``params_class``): int fields as [] int32, the others [] float32."""
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return self.params_class(
+            **{k: jnp.int32(v) if isinstance(v, int) else jnp.float32(v) for k, v in values.items()}
+        )
+
+
+def ordered(config: Any, low: str, high: str) -> None:
+    """Refuse ``config.<high>`` below ``config.<low>`` (a burst range)."""
+    lo, hi = getattr(config, low), getattr(config, high)
+    require(hi >= lo, high, hi, f"an integer >= {low} ({lo})")
 
 
 @struct.dataclass
