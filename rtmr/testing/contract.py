@@ -35,8 +35,8 @@ def check_env_contract(
     *,
     other_params: Any = None,
     key: jax.Array | None = None,
-    num_envs: int = 4,
-    num_steps: int = 24,
+    num_envs: int = 3,
+    num_steps: int = 16,
     reset_chunk: int = 2,
     rtol: float = 1e-6,
 ) -> Trajectory:

@@ -1,6 +1,5 @@
 """The Section 4 rules of the real-time wrapper, on the toy maze."""
 
-import chex
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -15,6 +14,7 @@ from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv
 from rtmr.core.vector import VecEnv
 from rtmr.envs.toy_maze import OPEN_ROOM, ToyMaze
+from rtmr.testing import check_env_contract
 
 OPEN = OPEN_ROOM
 N = 5  # control actions
@@ -204,72 +204,17 @@ def _jit_step_cached():
     return _CACHE["step"]
 
 
-# ---------------------------------------------------------------- determinism, batching, compilation
+# ---------------------------------------------------------------- the environment contract
 
 
-def random_actions(key, n, b):
-    return jax.random.randint(key, (n, b), 0, 2 * N)
-
-
-def test_same_key_same_trajectory():
-    env, params = rtmr.make("ToyMaze-v0", delay=3)
-    vec = VecEnv(env, num_envs=8)
-    step = jax.jit(vec.step)
-
-    def trajectory():
-        ts = vec.reset(jax.random.key(7), params)
-        acts = random_actions(jax.random.key(8), 40, 8)
-        out = []
-        for t in range(40):
-            ts = step(jax.random.fold_in(jax.random.key(9), t), ts.state, acts[t], params)
-            out.append(ts)
-        return out
-
-    a, b = trajectory(), trajectory()
-    for x, y in zip(a, b):
-        chex.assert_trees_all_equal(x, y)
-
-
-def test_vmapped_batch_equals_a_loop_over_single_environments():
-    env, params = rtmr.make("ToyMaze-v0", delay=2, horizon=15)
-    b, n = 6, 40
-    vec = VecEnv(env, num_envs=b, reset_chunk=2)
-    env.plan_chunk = 2  # fewer than the deliveries on some steps: the compaction loop must iterate
-    vstep = jax.jit(vec.step)
-    sstep = jax.jit(env.step)
-    init = jax.jit(env.init)
-    ts = vec.reset(jax.random.key(0), params)
-    singles = [jax.tree.map(lambda x, i=i: x[i], ts) for i in range(b)]
-    acts = random_actions(jax.random.key(1), n, b)
-    for t in range(n):
-        key = jax.random.fold_in(jax.random.key(2), t)
-        ts = vstep(key, ts.state, acts[t], params)
-        keys = jax.random.split(key, (2, b))
-        for i in range(b):
-            one = sstep(keys[0, i], singles[i].state, acts[t, i], params)
-            if bool(one.done):
-                one = one.replace(state=init(keys[1, i], params))
-                one = one.replace(observation=env.observe(one.state, params))
-            chex.assert_trees_all_equal(jax.tree.map(lambda x, i=i: x[i], ts), one)
-            singles[i] = one
-    assert int(jnp.sum(ts.metrics["plans_delivered"])) > 0
-
-
-def test_wrapped_step_compiles_once():
-    env, _ = rtmr.make("ToyMaze-v0")
-    vec = VecEnv(env, num_envs=4)
-
-    @jax.jit
-    @chex.assert_max_traces(n=1)
-    def step(key, state, action, params):
-        return vec.step(key, state, action, params)
-
-    for delay, cost in [(2, 0.0), (10, 0.5), (20, 0.01)]:
-        params = env.default_params(delay=delay, plan_cost=cost)
-        ts = vec.reset(jax.random.key(0), params)
-        for t in range(3):
-            ts = step(jax.random.key(t), ts.state, jnp.full((4,), request(STAY)), params)
-        assert int(ts.state.wait[0]) == delay
+def test_wrapped_toy_maze_keeps_the_environment_contract():
+    """Determinism, batch = loop (resets included), one compilation across delays and costs, final
+    metrics, shapes, finiteness; ``plan_chunk`` and ``reset_chunk`` 2 are fewer than the deliveries
+    and resets on some steps, so both compaction loops iterate."""
+    env, params = rtmr.make("ToyMaze-v0", delay=2, horizon=15, plan_chunk=2)
+    other = env.default_params(delay=10, plan_cost=0.5, env_params=params.env)
+    traj = check_env_contract(env, params, other_params=other, num_envs=6, num_steps=40, reset_chunk=2)
+    assert traj.step.metrics["plans_delivered"].max() > 0
 
 
 # ---------------------------------------------------------------- errors

@@ -1,4 +1,4 @@
-"""Fixtures for the gridworld tests (helpers live in ``gridworld_helpers``)."""
+"""Fixtures for the gridworld tests (maps and state edits: ``rtmr.testing.gridworld``)."""
 
 from __future__ import annotations
 

@@ -9,7 +9,8 @@ import numpy as np
 from rtmr.core.interface import MOVES, RIGHT
 from rtmr.envs.evade import Evade
 from rtmr.envs.gridworld.motion import Burst
-from gridworld_helpers import QUIET, ROOM, place, random_rollout, scripted
+from rtmr.testing import rollout, scripted
+from rtmr.testing.gridworld import QUIET, ROOM, place
 
 
 def bursts(positions: np.ndarray, remaining: np.ndarray, direction: np.ndarray):
@@ -102,7 +103,8 @@ def test_blob_touching_the_agent_is_a_collision():
 def test_invariants_over_random_episodes(evade):
     env, params = evade
     b, steps = 32, 200
-    before, after, done, _ = random_rollout(env, params, b, steps, jax.random.key(4))
+    traj = rollout(env, params, key=jax.random.key(4), num_envs=b, num_steps=steps)
+    before, after, done = traj.before, traj.step.state, traj.done
     blob_free = np.asarray(env.blob_free)
     for s in (before, after):
         g, o = s.goal.position, s.obstacles.position

@@ -1,19 +1,19 @@
-"""What both gridworlds share: start states, reward, determinism, batching, compilation, params."""
+"""What both gridworlds share: the environment contract (bare and wrapped), start states, reward, params."""
 
 from __future__ import annotations
 
-import chex
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from rtmr.core.interface import LEFT, RIGHT, STAY
+from rtmr.core.realtime import RealTimeEnv, make_params
 from rtmr.core.validation import ConfigError
-from rtmr.core.vector import VecEnv
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse import Warehouse
-from gridworld_helpers import CORRIDOR, place, scripted
+from rtmr.testing import check_env_contract, rollout, scripted
+from rtmr.testing.gridworld import CORRIDOR, place
 
 ENVS = ["warehouse", "evade"]
 
@@ -60,74 +60,29 @@ def test_progress_term_rewards_only_the_agents_own_approach():
     assert rewards[-1] == pytest.approx(step + 1.0, rel=1e-5)
 
 
-def _rollout(env, params, key, b, steps):
-    vec = VecEnv(env, b)
-    key_reset, key_run = jax.random.split(key)
-    ts = vec.reset(key_reset, params)
+@pytest.mark.parametrize("wrapped", [False, True], ids=["bare", "realtime"])
+def test_environment_contract(env_params, wrapped):
+    """Determinism, batch = loop (resets included), one compilation, final metrics, shapes, finiteness."""
+    env, params = env_params
+    params = params.replace(horizon=jnp.int32(10))  # episodes end (and reset) within the rollout
+    other = None
+    if isinstance(env, Evade):  # other values of every Evade-specific field as well
+        other = env.default_params(horizon=50, goal_move_prob=0.5, obstacle_move_prob=0.1, obstacle_move_min=2,
+                                   obstacle_move_max=3, plan_margin=0, progress_weight=0.0, collision_reward=-5.0)
+    if wrapped:
+        env = RealTimeEnv(env, plan_chunk=1)
+        params = make_params(params, 2, 0.01)
+        other = None if other is None else make_params(other, 5, 0.5)
+    traj = check_env_contract(env, params, other_params=other)
+    if wrapped:
+        assert traj.step.metrics["plans_delivered"].max() > 0  # the delivery path was exercised
 
-    def body(ts, k):
-        k_act, k_step = jax.random.split(k)
-        action = jax.random.randint(k_act, (b,), 0, 5)
-        ts = vec.step(k_step, ts.state, action, params)
-        return ts, (action, ts.state, ts.reward, ts.observation)
 
-    return jax.lax.scan(body, ts, jax.random.split(key_run, steps))[1]
-
-
-def test_same_key_same_episode(evade):
+def test_different_keys_give_different_episodes(evade):
     env, params = evade
-    run = jax.jit(lambda k: _rollout(env, params, k, 4, 40))
-    a = jax.device_get(run(jax.random.key(7)))
-    b = jax.device_get(run(jax.random.key(7)))
-    c = jax.device_get(run(jax.random.key(8)))
-    chex.assert_trees_all_equal(a, b)
-    assert not np.array_equal(a[1].agent, c[1].agent)
-
-
-def test_vmap_equals_a_python_loop(warehouse):
-    env, params = warehouse
-    b, steps = 3, 10
-    vec = VecEnv(env, b)
-    key = jax.random.key(11)
-    ts = jax.jit(vec.reset)(key, params)
-    singles = [jax.tree.map(lambda x, i=i: x[i], jax.device_get(ts.state)) for i in range(b)]
-    step_vec = jax.jit(vec.step)
-
-    @jax.jit
-    def step_one(key_step, key_reset, state, action):
-        """One environment by itself: transition, reset when done, observe."""
-        tr = env.transition(key_step, state, action, params)
-        done = tr.terminated | tr.truncated
-        new = jax.tree.map(lambda r, s: jnp.where(done, r, s), env.init(key_reset, params), tr.state)
-        return new, env.observe(new, params), tr.reward
-
-    for t in range(steps):
-        key, k_step = jax.random.split(jax.random.fold_in(key, t))
-        actions = jnp.array([t % 5, (t + 2) % 5, STAY], jnp.int32)
-        ts = step_vec(k_step, ts.state, actions, params)
-        host = jax.device_get(ts)
-        keys = jax.random.split(k_step, (2, b))
-        for i in range(b):
-            singles[i], obs, reward = jax.device_get(step_one(keys[0, i], keys[1, i], singles[i], actions[i]))
-            chex.assert_trees_all_equal(jax.tree.map(lambda x, i=i: x[i], host.state), singles[i])
-            np.testing.assert_array_equal(host.observation[i], obs)
-            assert float(host.reward[i]) == pytest.approx(float(reward))
-
-
-def test_step_compiles_once_for_new_param_values(evade):
-    env, params = evade
-
-    @jax.jit
-    @chex.assert_max_traces(n=1)
-    def step(key, state, action, params):
-        return env.step(key, state, action, params)
-
-    state = env.init(jax.random.key(0), params)
-    step(jax.random.key(1), state, jnp.int32(0), params)
-    other = env.default_params(horizon=50, goal_move_prob=0.5, obstacle_move_prob=0.1, obstacle_move_min=2,
-                               obstacle_move_max=3, plan_margin=0, progress_weight=0.0, collision_reward=-5.0)
-    ts = step(jax.random.key(2), state, jnp.int32(3), other)
-    step(jax.random.key(3), ts.state, jnp.int32(1), params)
+    a = rollout(env, params, key=jax.random.key(7), num_envs=4, num_steps=5)
+    c = rollout(env, params, key=jax.random.key(8), num_envs=4, num_steps=5)
+    assert not np.array_equal(a.step.state.agent, c.step.state.agent)
 
 
 @pytest.mark.parametrize(

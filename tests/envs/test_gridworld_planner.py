@@ -12,7 +12,7 @@ import rtmr
 from rtmr.core.interface import STAY
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse.layout import road_graph
-from gridworld_helpers import QUIET, ROOM, place
+from rtmr.testing.gridworld import QUIET, ROOM, place
 
 ENVS = ["warehouse", "evade"]
 

@@ -14,7 +14,7 @@ from rtmr.envs.evade import Evade
 from rtmr.envs.gridworld import observation as ob
 from rtmr.envs.gridworld.observation import GOAL, OBSTACLES, PLAN, PREVIOUS_OBSTACLES, WALLS
 from rtmr.envs.warehouse import Warehouse
-from gridworld_helpers import CORRIDOR, QUIET, place, robots
+from rtmr.testing.gridworld import CORRIDOR, QUIET, place, robots
 
 N = 32
 

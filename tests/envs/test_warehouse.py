@@ -10,7 +10,8 @@ from rtmr.core.interface import DOWN, LEFT, RIGHT, UP
 from rtmr.envs.gridworld import geometry
 from rtmr.envs.warehouse import Warehouse
 from rtmr.envs.warehouse import layout as floor_lib
-from gridworld_helpers import CORRIDOR, QUIET, place, random_rollout, robots, scripted, stay
+from rtmr.testing import rollout, scripted
+from rtmr.testing.gridworld import CORRIDOR, QUIET, place, robots, stay
 
 
 def corridor_env(num_obstacles: int = 1) -> Warehouse:
@@ -142,7 +143,8 @@ def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
 def test_invariants_over_random_episodes(warehouse):
     env, params = warehouse
     b, steps = 32, 200
-    before, after, done, obs = random_rollout(env, params, b, steps, jax.random.key(3))
+    traj = rollout(env, params, key=jax.random.key(3), num_envs=b, num_steps=steps)
+    before, after, done, obs = traj.before, traj.step.state, traj.done, traj.step.observation
     agent_free = env.agent_free_np
     robot_free = geometry.footprint_free(geometry.unit_walls(env.walls), geometry.box_footprint(2))
     for s in (before, after):
