@@ -12,6 +12,7 @@ import rtmr
 from rtmr.core.interface import STAY
 from rtmr.envs.evade import Evade
 from rtmr.envs.warehouse.layout import road_graph
+from rtmr.testing import rollout
 from rtmr.testing.gridworld import QUIET, ROOM, place
 
 ENVS = ["warehouse", "evade"]
@@ -24,17 +25,8 @@ def env_params(request, warehouse, evade):
 
 def _mid_episode_states(env, params, b=48, steps=30):
     """States after some steps of standing still, so obstacles and goal have moved."""
-
-    def run(key):
-        states = jax.vmap(env.init, in_axes=(0, None))(jax.random.split(key, b), params)
-        transition = jax.vmap(env.transition, in_axes=(0, 0, None, None))
-
-        def body(states, k):
-            return transition(jax.random.split(k, b), states, STAY, params).state, None
-
-        return jax.lax.scan(body, states, jax.random.split(key, steps))[0]
-
-    return jax.jit(run)(jax.random.key(5))
+    traj = rollout(env, params, lambda key, ts: jnp.int32(STAY), jax.random.key(5), num_envs=b, num_steps=steps)
+    return jax.tree.map(lambda x: x[-1], traj.step.state)
 
 
 def check_plan(env, params, state, plan, grid=None):
