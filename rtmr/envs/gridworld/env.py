@@ -11,8 +11,7 @@ One step, from t to t + 1, in this order:
    both counts as a collision and not a success (the paper's success is "reached without
    collision"). Otherwise the episode is truncated when ``t + 1 == horizon``: a time-out.
 
-Relative speeds are at most 3 units per step and every overlap spans at least 8 units, so checking
-the positions after the step cannot miss a contact that happened during it.
+Checking positions after the step cannot miss a contact (why: ``docs/environments.md``).
 
 Reward R_e: ``success_reward`` on success, ``collision_reward`` on collision, plus the progress
 term ``progress_weight · (|agent − goal'| − |agent' − goal'|) / world_size``: how much closer the
