@@ -82,11 +82,12 @@ class GridWorldConfig:
         object.__setattr__(self, field, value)
 
     def params(self) -> Any:
-        """The traced params (``params_class``): int fields as [] int32, the others [] float32."""
-        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        return self.params_class(
-            **{k: jnp.int32(v) if isinstance(v, int) else jnp.float32(v) for k, v in values.items()}
-        )
+        """The traced params (``params_class``): fields declared ``int`` as [] int32, the others
+        [] float32."""
+        return self.params_class(**{
+            f.name: (jnp.int32 if f.type in (int, "int") else jnp.float32)(getattr(self, f.name))
+            for f in dataclasses.fields(self)
+        })
 
 
 def ordered(config: Any, low: str, high: str) -> None:
