@@ -6,7 +6,6 @@ import dataclasses
 import hashlib
 from pathlib import Path
 
-from rtmr.envs.toy_maze import OPEN_ROOM  # noqa: F401  (re-exported for the training tests)
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, RunOptions, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
 

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from rtmr.core.vector import run_first_episodes
+from rtmr.envs.toy_maze import OPEN_ROOM
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
 from rtmr.train.environment import build_env, with_delay
 from rtmr.train.loop import train_run
 
-from .helpers import OPEN_ROOM, options
+from .helpers import options
 
 HORIZON = 25
 
