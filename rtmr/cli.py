@@ -38,6 +38,20 @@ def _compilation_cache() -> None:
         jax.config.update("jax_compilation_cache_dir", os.path.join(base, "rtmr", "jax"))
 
 
+#: Flags whose value may be left out (``rtmr reproduce --ray``), and the value they then stand for.
+OPTIONAL_VALUES = {"reproduce": {"--ray": "default"}}
+
+
+def _fill_optional_values(args: list[str]) -> list[str]:
+    flags = OPTIONAL_VALUES.get(args[0], {}) if args else {}
+    out = []
+    for i, arg in enumerate(args):
+        out.append(arg)
+        if arg in flags and (i + 1 == len(args) or args[i + 1].startswith("-")):
+            out.append(flags[arg])
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     import tyro
 
@@ -49,7 +63,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         except ModuleNotFoundError as err:  # a layer not built yet
             if not (err.name or "").startswith("rtmr"):
                 raise
-    args = list(sys.argv[1:] if argv is None else argv)
+    args = _fill_optional_values(list(sys.argv[1:] if argv is None else argv))
     tyro.extras.subcommand_cli_from_dict(commands, args=args, prog="rtmr")
 
 

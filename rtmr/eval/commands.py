@@ -2,11 +2,29 @@
 
 from __future__ import annotations
 
+import functools
+import sys
 from typing import Annotated
 
 import tyro
 
-from rtmr.eval.reproduce import reproduce  # noqa: F401  (a subcommand as it is)
+from rtmr.core.interface import ConfigError
+from rtmr.eval import reproduce as _reproduce
+
+
+@functools.wraps(_reproduce.reproduce)
+def reproduce(*args, **kwargs) -> None:
+    # tyro reads the wrapped function's signature and docstring; bad input exits 2, failed runs 1.
+    from rtmr.eval.cluster import RunsFailed
+
+    try:
+        _reproduce.reproduce(*args, **kwargs)
+    except ConfigError as err:
+        print(f"rtmr reproduce: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except RunsFailed as err:
+        print(f"rtmr reproduce: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
 
 
 def evaluate(

@@ -94,13 +94,14 @@ def _hours(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool) -> None:
+def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1) -> None:
+    """Train (or resume) ``spec``'s run, or with ``num_seeds`` the block of seeds from ``spec.seed``."""
     from rtmr.train import checkpoint as ckpt
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
     from rtmr.train.presets import preset
 
-    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed)
+    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
     resume = (folder / "config.json").exists()
     if resume and not ckpt.list_checkpoints(folder / "checkpoints"):
         # Interrupted before its first checkpoint: nothing to resume; keep the logs aside.
@@ -212,6 +213,11 @@ def reproduce(
     first_seed: int = 0,
     progress: bool = True,
     tables_only: bool = False,
+    ray: str | None = None,
+    cpus_per_run: float = 1.0,
+    gpus_per_run: float = 0.0,
+    seeds_per_run: int = 1,
+    max_retries: int = 3,
 ) -> None:
     """Train, evaluate and tabulate every method for every seed; resumable.
 
@@ -229,7 +235,15 @@ def reproduce(
         progress: show the trainer's progress bar.
         tables_only: train and evaluate nothing; write the tables and figures from the evaluations
             already in ``out`` (a partial reproduction, e.g. while another process is still training).
+        ray: run each (env, method, block of seeds) as a Ray task on this cluster: ``--ray`` alone
+            (the cluster on this machine, else a new local one), local, auto, HOST:PORT or
+            ray://HOST:PORT. OUT must be a folder every node sees at the same path (docs/cluster.md).
+        cpus_per_run: with --ray: CPUs each task declares.
+        gpus_per_run: with --ray: GPUs each task declares (a fraction shares a GPU).
+        seeds_per_run: with --ray: seeds trained together in one vmapped program per task.
+        max_retries: with --ray: retries of a task whose worker died (it resumes from its checkpoint).
     """
+    from rtmr.eval.cluster import ray_options
     from rtmr.eval.runs import evaluate_run, evaluation_path, parse_delay
     from rtmr.train.presets import PRESETS
 
@@ -238,6 +252,7 @@ def reproduce(
     if not (isinstance(seeds, int) and seeds >= 1):
         raise ConfigError(f"seeds={seeds!r} is not allowed: seeds must be an integer >= 1")
     parse_delay(delay)
+    cluster = ray_options(ray, cpus_per_run, gpus_per_run, seeds_per_run, max_retries)
     env_names = parse_envs(env)
     method_names = parse_methods(methods)
     episodes = DEFAULT_EPISODES[preset] if episodes is None else episodes
@@ -272,6 +287,18 @@ def reproduce(
             f"({'measured on earlier runs here' if measured else 'assumed for a 2-core CPU'})."
             + (" The paper preset is 5×10^7 steps per run: hours per run on a CPU." if preset == "paper" else "")
         )
+    if cluster is not None:
+        from rtmr.eval.cluster import RunsFailed, run_on_ray
+
+        trained = {s for s in pending if s not in steps}
+        runs = run_on_ray(cluster, root.resolve(), pending, trained, steps, preset, delay, episodes, eval_batch,
+                          deterministic, progress)
+        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+        print(f"tables and figures written under {root}")
+        failed = [r.block.label for r in runs if r.state == "failed"]
+        if failed:
+            raise RunsFailed(f"{len(failed)} run(s) failed: {', '.join(failed)} (their logs are listed above)")
+        return
     started = time.monotonic()
     trained_steps = 0
     for i, spec in enumerate(pending, 1):

@@ -1,0 +1,197 @@
+"""``rtmr reproduce --ray`` on a real local Ray cluster that the test starts and stops itself.
+
+The cluster is one head node bound to 127.0.0.1 with 2 CPUs, so two worker processes train at a
+time (``--cpus-per-run 1``). One run's worker is killed with SIGKILL after its first checkpoint
+(``cluster.KILL_HOOK``); Ray retries the task and the run must finish from its checkpoint with the
+metrics of an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from rtmr.eval.cluster import EXTRA, KILL_HOOK, Block, plan_blocks, side_file
+from rtmr.eval.reproduce import RunSpec
+
+KILLED = "warehouse/full/seed2"
+SMOKE_STEPS = 768  # three stages of 256 steps
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """``ray start --head --block`` on 127.0.0.1 with token authentication; stopped by SIGTERM to
+    that process alone (``ray stop`` would stop every Ray cluster of this user on the machine)."""
+    pytest.importorskip("ray")
+    port = _free_port()
+    temp = tempfile.mkdtemp(prefix="rtmr-ray-", dir="/tmp")  # short: Ray's Unix sockets live here
+    env = {
+        **os.environ,
+        "RAY_AUTH_TOKEN": secrets.token_hex(32),
+        # Ray otherwise swaps 127.0.0.1 for the machine's reachable address; this keeps it on loopback.
+        "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+        "RAY_USAGE_STATS_ENABLED": "0",
+        "JAX_PLATFORMS": "cpu",
+        KILL_HOOK: KILLED,
+    }
+    ray_cli = Path(sys.executable).with_name("ray")
+    log = open(Path(temp) / "head.log", "w+")
+    head = subprocess.Popen(
+        [str(ray_cli), "start", "--head", "--block", "--node-ip-address", "127.0.0.1", "--port", str(port),
+         "--ray-client-server-port", str(_free_port()), "--num-cpus", "2", "--num-gpus", "0",
+         "--include-dashboard=false", "--disable-usage-stats", "--temp-dir", temp],
+        env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while "Ray runtime started" not in Path(log.name).read_text():
+            assert head.poll() is None, Path(log.name).read_text()
+            assert time.monotonic() < deadline, "the Ray head did not start in 120 s"
+            time.sleep(0.5)
+        yield {"address": f"127.0.0.1:{port}", "env": env}
+    finally:
+        head.send_signal(signal.SIGTERM)  # --block: the head stops its own processes
+        try:
+            head.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
+            head.wait()
+        log.close()
+
+
+def rtmr_cli(env, *args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "rtmr.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def _records(folder: Path) -> list[dict]:
+    from rtmr.train.records import read_records
+
+    return [{k: v for k, v in r.items() if k not in ("time", "sps")} for r in read_records(folder)]
+
+
+def _summaries(folder: Path) -> list[dict]:
+    from rtmr.eval.runs import evaluation_path
+
+    return [s["summary"] for s in json.loads(evaluation_path(folder, "20", 16).read_text())["seeds"]]
+
+
+@pytest.mark.slow
+def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_nothing(cluster, tmp_path):
+    from rtmr.eval.runs import evaluate_run
+    from rtmr.train import checkpoint as ckpt
+    from rtmr.train.config import RunOptions, config_hash, validate
+    from rtmr.train.loop import train_run
+    from rtmr.train.presets import preset
+
+    out = tmp_path / "repro"
+    # 6 runs in 4 tasks: per method, seeds 0-1 vmapped in one program and seed 2 alone.
+    command = ["reproduce", "--ray", cluster["address"], "--env", "warehouse", "--preset", "smoke", "--seeds", "3",
+               "--methods", "full,freeze", "--seeds-per-run", "2", "--cpus-per-run", "1", "--out", str(out),
+               "--no-progress"]
+    first = rtmr_cli(cluster["env"], *command)
+    assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
+    assert "ray: 4 tasks" in first.stdout and "4 tasks done, 0 failed" in first.stdout
+
+    # The killed run: killed once, after a checkpoint and before the end, then resumed by Ray's retry.
+    killed = out / KILLED
+    kill = json.loads(side_file(killed, ".sigkilled").read_text())
+    assert 0 < kill["env_steps"] < SMOKE_STEPS
+    log = side_file(killed, ".log").read_text()
+    attempts = [line.split(" pid ")[1] for line in log.splitlines() if line.startswith("--- ") and " pid " in line]
+    assert len(attempts) == 2 and attempts[0] == str(kill["pid"]) != attempts[1], log[-3000:]
+    assert f"resuming {killed} from" in log and "attempt 2, resuming from its checkpoint" in first.stdout
+    # Two workers: besides the killed one, the tasks ran in at least two worker processes.
+    blocks = [out / "warehouse" / m / name for m in ("full", "freeze") for name in ("seeds0-1", "seed2")]
+    pids = {json.loads(side_file(b, ".lock").read_text())["pid"] for b in blocks}
+    assert len(pids - {kill["pid"]}) >= 2
+
+    # ... and it is the uninterrupted run: every record and the evaluation.
+    reference = tmp_path / "reference"
+    train_run(preset("smoke", env="Warehouse-v0", method="full", seed=2),
+              RunOptions(out=reference, final_eval=False, progress=False, tensorboard=False))
+    evaluate_run(reference, episodes=16, delay="20", batch=512, deterministic=True, progress=False)
+    assert _records(killed) == _records(reference)
+    assert [r["step"] for r in _records(killed) if r["kind"] == "train"] == list(range(128, SMOKE_STEPS + 1, 128))
+    assert _summaries(killed) == _summaries(reference)
+
+    # A block of two seeds is split into the usual seed folders: each that seed's run, as without --ray.
+    assert ckpt.load_config(out / "warehouse" / "full" / "seeds0-1").num_seeds == 2
+    for method in ("full", "freeze"):
+        for seed in (0, 1):
+            folder = out / "warehouse" / method / f"seed{seed}"
+            saved = json.loads((folder / "config.json").read_text())
+            assert saved["config_hash"] == config_hash(validate(preset("smoke", env="Warehouse-v0", method=method,
+                                                                        seed=seed)))
+            assert {r["seed"] for r in _records(folder)} == {seed} and (folder / "train.csv").exists()
+            assert len(_summaries(folder)) == 1 and ckpt.load_policy(folder).config.num_seeds == 1
+    rows = (out / "warehouse" / "table.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 and all(r.split(",")[2] == "3" for r in rows[1:])
+    assert "Full Method" in (out / "warehouse" / "table.md").read_text()
+
+    # A second invocation: nothing is trained or evaluated again, no file changes.
+    files = {p: p.stat().st_mtime_ns for p in out.glob("warehouse/*/seed*/**/*") if p.is_file()}
+    again = rtmr_cli(cluster["env"], *command)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    assert "6 already evaluated, 0 to train" in again.stdout and "ray: 0 tasks" in again.stdout
+    assert {p: p.stat().st_mtime_ns for p in files} == files
+
+
+def test_blocks_cut_runs_of_consecutive_untrained_seeds():
+    pending = [RunSpec("evade", "full", s) for s in (0, 1, 2, 3, 5, 6)]
+    trained = {RunSpec("evade", "full", 3)}
+    assert plan_blocks(pending, trained, 2) == [
+        Block("evade", "full", (3,)), Block("evade", "full", (0, 1)), Block("evade", "full", (2,)),
+        Block("evade", "full", (5, 6))]
+    assert Block("evade", "full", (5, 6)).folder(Path("o")) == Path("o/evade/full/seeds5-6")
+    assert Block("evade", "full", (5,)).folder(Path("o")) == Path("o/evade/full/seed5")
+
+
+def test_ray_flags_refuse_bad_values_with_their_names(tmp_path, capsys, monkeypatch):
+    from rtmr.cli import main
+
+    out = tmp_path / "never"
+    cases = [
+        (["--ray", "--seeds-per-run", "0"], "seeds_per_run=0 is not allowed"),  # a bare --ray, then a flag
+        (["--ray", "local", "--cpus-per-run", "0"], "cpus_per_run=0.0 is not allowed"),
+        (["--seeds-per-run", "4"], "seeds_per_run=4 is not allowed without --ray"),
+        (["--ray", "nowhere"], "ray='nowhere' is not allowed"),
+    ]
+    for args, message in cases:
+        with pytest.raises(SystemExit) as exit_info:
+            main(["reproduce", "--preset", "smoke", "--out", str(out), *args])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert f"rtmr reproduce: error: {message}" in err, err
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+    with pytest.raises(SystemExit) as exit_info:
+        main(["reproduce", "--preset", "smoke", "--out", str(out), "--ray"])
+    assert exit_info.value.code == 2
+    assert f"Ray is not installed; install the extra: {EXTRA}" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_an_address_where_nothing_answers_is_refused_at_once(tmp_path, capsys):
+    pytest.importorskip("ray")
+    from rtmr.cli import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["reproduce", "--preset", "smoke", "--out", str(tmp_path / "never"), "--ray", f"127.0.0.1:{_free_port()}"])
+    assert exit_info.value.code == 2
+    assert "nothing answers at 127.0.0.1:" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
