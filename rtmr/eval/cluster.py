@@ -481,10 +481,14 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
                             run.message = f"another process holds it ({o.get('host')} pid {o.get('pid')})"
                         elif result["trained"]:
                             run.done_steps = run.steps
-                    except ray.exceptions.RayError as err:
+                    except ray.exceptions.RayTaskError as err:  # the task raised: the cause, in a line
                         run.state = "failed"
-                        last = [line for line in str(err).splitlines() if line.strip()]
-                        run.message = last[-1] if last else type(err).__name__
+                        cause = err.cause if isinstance(err.cause, BaseException) else err
+                        run.message = f"{type(cause).__name__}: {(str(cause).strip().splitlines() or [''])[0]}"
+                    except ray.exceptions.RayError as err:  # e.g. its worker died max_retries + 1 times
+                        run.state = "failed"
+                        lines = [line for line in str(err).splitlines() if line.strip()]
+                        run.message = f"{type(err).__name__}: {lines[0] if lines else ''}"
                     log = side_file(run.block.folder(out), ".log")
                     say(f"{run.block.label}: {run.state} ({run.seconds:.0f} s)"
                         + (f": {run.message}; log {log}" if run.message else ""))

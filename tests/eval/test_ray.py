@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import secrets
+import shutil
 import signal
 import socket
 import subprocess
@@ -24,7 +25,7 @@ import pytest
 from rtmr.eval.cluster import EXTRA, KILL_HOOK, Block, plan_blocks, side_file
 from rtmr.eval.reproduce import RunSpec
 
-KILLED = "warehouse/full/seed2"
+KILLED = "warehouse/full/seed1"
 SMOKE_STEPS = 768  # three stages of 256 steps
 
 
@@ -72,6 +73,7 @@ def cluster():
             os.killpg(head.pid, signal.SIGKILL)
             head.wait()
         log.close()
+        shutil.rmtree(temp, ignore_errors=True)
 
 
 def rtmr_cli(env, *args, timeout=600):
@@ -94,16 +96,20 @@ def _summaries(folder: Path) -> list[dict]:
 @pytest.mark.slow
 def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_nothing(cluster, tmp_path):
     from rtmr.eval.runs import evaluate_run
-    from rtmr.train import checkpoint as ckpt
-    from rtmr.train.config import RunOptions, config_hash, validate
+    from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
     from rtmr.train.presets import preset
 
+    # The uninterrupted run to compare with, trained first: its compiled programs go into the
+    # persistent compilation cache that the workers share, so they do not compile them again.
+    reference = tmp_path / "reference"
+    train_run(preset("smoke", env="Warehouse-v0", method="full", seed=1),
+              RunOptions(out=reference, final_eval=False, progress=False, tensorboard=False))
+    evaluate_run(reference, episodes=16, delay="20", batch=512, deterministic=True, progress=False)
+
     out = tmp_path / "repro"
-    # 6 runs in 4 tasks: per method, seeds 0-1 vmapped in one program and seed 2 alone.
-    command = ["reproduce", "--ray", cluster["address"], "--env", "warehouse", "--preset", "smoke", "--seeds", "3",
-               "--methods", "full,freeze", "--seeds-per-run", "2", "--cpus-per-run", "1", "--out", str(out),
-               "--no-progress"]
+    command = ["reproduce", "--ray", cluster["address"], "--env", "warehouse", "--preset", "smoke", "--seeds", "2",
+               "--methods", "full,freeze", "--cpus-per-run", "1", "--out", str(out), "--no-progress"]
     first = rtmr_cli(cluster["env"], *command)
     assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
     assert "ray: 4 tasks" in first.stdout and "4 tasks done, 0 failed" in first.stdout
@@ -117,39 +123,74 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     assert len(attempts) == 2 and attempts[0] == str(kill["pid"]) != attempts[1], log[-3000:]
     assert f"resuming {killed} from" in log and "attempt 2, resuming from its checkpoint" in first.stdout
     # Two workers: besides the killed one, the tasks ran in at least two worker processes.
-    blocks = [out / "warehouse" / m / name for m in ("full", "freeze") for name in ("seeds0-1", "seed2")]
-    pids = {json.loads(side_file(b, ".lock").read_text())["pid"] for b in blocks}
+    runs = [out / "warehouse" / m / f"seed{s}" for m in ("full", "freeze") for s in (0, 1)]
+    pids = {json.loads(side_file(r, ".lock").read_text())["pid"] for r in runs}
     assert len(pids - {kill["pid"]}) >= 2
 
     # ... and it is the uninterrupted run: every record and the evaluation.
-    reference = tmp_path / "reference"
-    train_run(preset("smoke", env="Warehouse-v0", method="full", seed=2),
-              RunOptions(out=reference, final_eval=False, progress=False, tensorboard=False))
-    evaluate_run(reference, episodes=16, delay="20", batch=512, deterministic=True, progress=False)
     assert _records(killed) == _records(reference)
     assert [r["step"] for r in _records(killed) if r["kind"] == "train"] == list(range(128, SMOKE_STEPS + 1, 128))
     assert _summaries(killed) == _summaries(reference)
-
-    # A block of two seeds is split into the usual seed folders: each that seed's run, as without --ray.
-    assert ckpt.load_config(out / "warehouse" / "full" / "seeds0-1").num_seeds == 2
-    for method in ("full", "freeze"):
-        for seed in (0, 1):
-            folder = out / "warehouse" / method / f"seed{seed}"
-            saved = json.loads((folder / "config.json").read_text())
-            assert saved["config_hash"] == config_hash(validate(preset("smoke", env="Warehouse-v0", method=method,
-                                                                        seed=seed)))
-            assert {r["seed"] for r in _records(folder)} == {seed} and (folder / "train.csv").exists()
-            assert len(_summaries(folder)) == 1 and ckpt.load_policy(folder).config.num_seeds == 1
     rows = (out / "warehouse" / "table.csv").read_text().splitlines()
-    assert len(rows) == 1 + 2 and all(r.split(",")[2] == "3" for r in rows[1:])
+    assert len(rows) == 1 + 2 and all(r.split(",")[2] == "2" for r in rows[1:])
     assert "Full Method" in (out / "warehouse" / "table.md").read_text()
 
     # A second invocation: nothing is trained or evaluated again, no file changes.
     files = {p: p.stat().st_mtime_ns for p in out.glob("warehouse/*/seed*/**/*") if p.is_file()}
     again = rtmr_cli(cluster["env"], *command)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
-    assert "6 already evaluated, 0 to train" in again.stdout and "ray: 0 tasks" in again.stdout
+    assert "4 already evaluated, 0 to train" in again.stdout and "ray: 0 tasks" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in files} == files
+
+    # A run that fails (its folder holds another run's checkpoint, so resuming it is refused): the
+    # others are unaffected, the summary names it with its log, and the command exits 1.
+    broken = out / "warehouse" / "fixed-10" / "seed0"
+    shutil.copytree(out / "warehouse" / "freeze" / "seed0", broken)
+    (broken / "trained.json").unlink()
+    for path in broken.glob("evaluation_*.json"):
+        path.unlink()
+    failing = rtmr_cli(cluster["env"], *command, "--methods", "full,fixed-10", "--seeds", "1")
+    assert failing.returncode == 1, failing.stdout[-3000:] + failing.stderr[-3000:]
+    assert "ray: 1 tasks" in failing.stdout and "0 tasks done, 1 failed" in failing.stdout
+    log = side_file(broken, ".log")
+    assert f"warehouse fixed-10 seed 0: ConfigError: cannot resume {broken} with a different configuration" in failing.stdout
+    assert f"log: {log}" in failing.stdout and "cannot resume" in log.read_text()
+    assert "rtmr reproduce: 1 run(s) failed: warehouse fixed-10 seed 0" in failing.stderr
+
+
+def test_a_block_of_seeds_is_split_into_the_run_folders_of_single_seeds(tmp_path):
+    """What a ``--seeds-per-run 2`` task does after training, on the toy maze (in-process, no Ray)."""
+    import jax
+    import numpy as np
+
+    from rtmr.eval.cluster import split_block
+    from rtmr.eval.runs import evaluate_run
+    from rtmr.train import checkpoint as ckpt
+    from rtmr.train.config import RunOptions, config_hash, validate
+    from rtmr.train.loop import train_run
+    from rtmr.train.presets import preset
+    from rtmr.train.records import read_records
+
+    block = Block("warehouse", "full", (3, 4))  # the names only place the folders
+    source = block.folder(tmp_path)
+    train_run(preset("smoke", env="ToyMaze-v0", seed=3, num_seeds=2),
+              RunOptions(out=source, final_eval=False, progress=False, tensorboard=False))
+    split_block(block, tmp_path)
+    both = ckpt.load_policy(source, seed_index=None).policy_apply.params
+    for index, seed in enumerate((3, 4)):
+        folder = tmp_path / "warehouse" / "full" / f"seed{seed}"
+        alone = validate(preset("smoke", env="ToyMaze-v0", seed=seed))
+        assert json.loads((folder / "config.json").read_text())["config_hash"] == config_hash(alone)
+        assert ckpt.load_config(folder) == alone and (folder / "trained.json").exists()
+        mine = [r for r in read_records(source) if r["seed"] == seed]
+        assert read_records(folder) == mine and len((folder / "train.csv").read_text().splitlines()) == 1 + 6
+        params = ckpt.load_policy(folder).policy_apply.params
+        jax.tree.map(lambda a, b, i=index: np.testing.assert_array_equal(a, b[i]), params, both)
+        body = evaluate_run(folder, episodes=4, delay="20", batch=4, progress=False)
+        assert [s["seed"] for s in body["seeds"]] == [seed]
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*") if p.is_file()}
+    split_block(block, tmp_path)  # again: the finished seed folders are left alone
+    assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
 def test_blocks_cut_runs_of_consecutive_untrained_seeds():
