@@ -20,6 +20,7 @@ whole (``reproduce._train``).
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import json
 import os
@@ -206,7 +207,10 @@ def locked(locks: list[Path]) -> Iterator[dict[str, Any] | None]:
             files.append(f)
             try:
                 fcntl.lockf(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
+            except OSError as err:
+                if err.errno not in (errno.EACCES, errno.EAGAIN):  # e.g. ENOLCK: no locks on this filesystem
+                    raise OSError(err.errno, f"cannot lock {path} ({err.strerror}): OUT must be on a filesystem "
+                                  "with POSIX locks (docs/cluster.md)") from None
                 yield read_owner(path) or {"host": "?", "pid": "?"}
                 return
         for f in files:

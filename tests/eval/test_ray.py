@@ -236,3 +236,32 @@ def test_an_address_where_nothing_answers_is_refused_at_once(tmp_path, capsys):
     assert exit_info.value.code == 2
     assert "nothing answers at 127.0.0.1:" in capsys.readouterr().err
     assert not (tmp_path / "never").exists()
+
+
+def test_a_held_lock_keeps_a_second_task_out_until_its_holder_is_killed(tmp_path):
+    from rtmr.eval.cluster import locked
+
+    lock = tmp_path / "seed0.lock"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time\nfrom pathlib import Path\nfrom rtmr.eval.cluster import locked\n"
+         "with locked([Path(sys.argv[1])]) as busy:\n    assert busy is None\n    print('held', flush=True)\n"
+         "    time.sleep(600)", str(lock)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "held\n"
+        with locked([tmp_path / "seed1.lock", lock]) as busy:
+            assert busy is not None and busy["pid"] == holder.pid
+        os.kill(holder.pid, signal.SIGKILL)
+        holder.wait()
+        with locked([lock]) as busy:  # the kernel released the dead holder's lock
+            assert busy is None and json.loads(lock.read_text())["pid"] == os.getpid()
+    finally:
+        if holder.poll() is None:
+            holder.kill()
+            holder.wait()
+
+
+def test_importing_rtmr_and_its_commands_does_not_import_ray():
+    code = ("import sys, rtmr.cli, rtmr.eval.commands, rtmr.eval.reproduce, rtmr.eval.cluster\n"
+            "assert 'ray' not in sys.modules, 'ray was imported'")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
