@@ -9,6 +9,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from rtmr.jax_cache import use_compilation_cache
+
 # name -> "module:function"; the modules keep their heavy imports inside the functions.
 SUBCOMMANDS = {
     "demo": "rtmr.demo:demo",
@@ -22,20 +24,6 @@ SUBCOMMANDS = {
 def _load(target: str):
     module, _, function = target.partition(":")
     return getattr(importlib.import_module(module), function)
-
-
-def _compilation_cache() -> None:
-    """Keep XLA's compiled programs between runs (``JAX_COMPILATION_CACHE_DIR``, default
-    ``$XDG_CACHE_HOME/rtmr/jax`` or ``~/.cache/rtmr/jax``; set it to an empty string to turn it off).
-    A reproduction trains many runs of the same programs; each later one then starts in about a
-    second instead of recompiling."""
-    import os
-
-    import jax
-
-    if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        jax.config.update("jax_compilation_cache_dir", os.path.join(base, "rtmr", "jax"))
 
 
 #: Flags whose value may be left out (``rtmr reproduce --ray``), and the value they then stand for.
@@ -55,7 +43,7 @@ def _fill_optional_values(args: list[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> None:
     import tyro
 
-    _compilation_cache()
+    use_compilation_cache()
     commands = {}
     for name, target in SUBCOMMANDS.items():
         try:

@@ -295,9 +295,9 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
     Returns:
         {"status": "done" | "busy", "trained": bool, "seconds", "log", "owner" (for busy)}
     """
-    from rtmr.cli import _compilation_cache  # the same persistent XLA cache as the command line
     from rtmr.eval.reproduce import _train
     from rtmr.eval.runs import evaluate_run, evaluation_path
+    from rtmr.jax_cache import use_compilation_cache
 
     root = Path(out)
     folder = block.folder(root)
@@ -313,7 +313,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
                 print(f"busy: held by {busy.get('host')} pid {busy.get('pid')}; not touched", flush=True)
                 return {"status": "busy", "trained": False, "seconds": 0.0, "log": str(log), "owner": busy}
             try:
-                _compilation_cache()
+                use_compilation_cache()  # as the command line does
                 trained = False
                 if not all((s.folder(root) / TRAINED).exists() for s in block.specs):
                     if not (folder / TRAINED).exists():
