@@ -16,5 +16,6 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 def pytest_collection_modifyitems(config, items):
     """Start the longest tests first, so that with ``-n 2`` one worker runs the end-to-end
     reproduction while the other works through the rest (the order is the same on every worker)."""
-    first = ("test_smoke_reproduction", "test_ppo_beats_a_random_policy", "test_kill_9_then_resume")
+    first = ("test_smoke_reproduction", "test_ppo_beats_a_random_policy", "test_ray_reproduction",
+             "test_kill_9_then_resume")
     items.sort(key=lambda item: next((i for i, name in enumerate(first) if item.name.startswith(name)), len(first)))

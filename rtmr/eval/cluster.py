@@ -365,7 +365,7 @@ class RunState:
 
     block: Block
     steps: int  # per seed, to train
-    state: str = "pending"  # pending | running | done | failed | busy
+    state: str = "pending"  # pending | running | done | failed | skipped (held by another process)
     done_steps: int = 0
     sps: float | None = None
     pids: set = field(default_factory=set)
@@ -415,18 +415,21 @@ def _hms(seconds: float | None) -> str:
 
 
 def table(runs: list[RunState], elapsed: float):
-    """The live table (rich): one row per task, and the totals in the caption."""
+    """The live table (rich): one row per task, and the totals in the title."""
     from rich.table import Table
 
-    counts = {s: sum(r.state == s for r in runs) for s in ("pending", "running", "done", "failed", "busy")}
+    counts = {s: sum(r.state == s for r in runs) for s in ("pending", "running", "done", "failed", "skipped")}
     left = sum((r.steps - (r.done_steps if r.state == "running" else 0)) * len(r.block.seeds)
                for r in runs if r.state in ("pending", "running"))
     speed = sum(r.sps or 0 for r in runs if r.state == "running")
-    caption = (", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; elapsed {_hms(elapsed)}"
-               + (f", ETA {_hms(left / speed)} at {speed:,.0f} steps/s" if speed else ""))
-    view = Table("run", "state", "steps", "steps/s", "ETA", title="rtmr reproduce --ray", caption=caption)
-    colours = {"running": "yellow", "done": "green", "failed": "red", "busy": "magenta"}
-    for r in runs:
+    title = (", ".join(f"{n} {s}" for s, n in counts.items() if n) + f"; elapsed {_hms(elapsed)}"
+             + (f", ETA {_hms(left / speed)} at {speed:,.0f} steps/s" if speed else ""))
+    # The totals in the title and the running and failed runs first: a table of 280 runs is taller
+    # than a terminal, and rich's Live cuts it at the bottom.
+    view = Table("run", "state", "steps", "steps/s", "ETA", title=title)
+    colours = {"running": "yellow", "done": "green", "failed": "red", "skipped": "magenta"}
+    order = {"running": 0, "failed": 1, "skipped": 2, "pending": 3, "done": 4}
+    for r in sorted(runs, key=lambda r: order[r.state]):
         attempts = f" (attempt {len(r.pids)})" if len(r.pids) > 1 else ""
         state = f"[{colours.get(r.state, 'white')}]{r.state}{attempts}"
         view.add_row(r.block.label, state, f"{r.done_steps:,}/{r.steps:,}",
@@ -479,8 +482,9 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
                     run = refs.pop(ref)
                     try:
                         result = ray.get(ref)
-                        run.state, run.seconds = result["status"], result["seconds"]
-                        if run.state == "busy":
+                        run.seconds = result["seconds"]
+                        run.state = "skipped" if result["status"] == "busy" else "done"
+                        if run.state == "skipped":
                             o = result["owner"]
                             run.message = f"another process holds it ({o.get('host')} pid {o.get('pid')})"
                         elif result["trained"]:
@@ -500,8 +504,8 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
                     before = len(run.pids)
                     _poll(run, out, started)
                     if len(run.pids) > before:
-                        say(f"{run.block.label}: running" + (f" (attempt {len(run.pids)}, resuming from its "
-                                                              "checkpoint)" if before else ""))
+                        say(f"{run.block.label}: running"
+                            + (f" (attempt {len(run.pids)}: its last worker died)" if before else ""))
                 if live:
                     live.update(table(runs, time.time() - started))
         summarise(runs, out)
@@ -512,7 +516,7 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
 
 def summarise(runs: list[RunState], out: Path) -> None:
     failed = [r for r in runs if r.state == "failed"]
-    busy = [r for r in runs if r.state == "busy"]
+    busy = [r for r in runs if r.state == "skipped"]
     done = [r for r in runs if r.state == "done"]
     print(f"ray: {len(done)} tasks done, {len(failed)} failed, {len(busy)} skipped (held by another process)")
     for r in busy:

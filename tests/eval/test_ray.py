@@ -121,7 +121,7 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     log = side_file(killed, ".log").read_text()
     attempts = [line.split(" pid ")[1] for line in log.splitlines() if line.startswith("--- ") and " pid " in line]
     assert len(attempts) == 2 and attempts[0] == str(kill["pid"]) != attempts[1], log[-3000:]
-    assert f"resuming {killed} from" in log and "attempt 2, resuming from its checkpoint" in first.stdout
+    assert f"resuming {killed} from" in log and "attempt 2: its last worker died" in first.stdout
     # Two workers: besides the killed one, the tasks ran in at least two worker processes.
     runs = [out / "warehouse" / m / f"seed{s}" for m in ("full", "freeze") for s in (0, 1)]
     pids = {json.loads(side_file(r, ".lock").read_text())["pid"] for r in runs}
@@ -153,7 +153,8 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     assert failing.returncode == 1, failing.stdout[-3000:] + failing.stderr[-3000:]
     assert "ray: 1 tasks" in failing.stdout and "0 tasks done, 1 failed" in failing.stdout
     log = side_file(broken, ".log")
-    assert f"warehouse fixed-10 seed 0: ConfigError: cannot resume {broken} with a different configuration" in failing.stdout
+    message = f"warehouse fixed-10 seed 0: ConfigError: cannot resume {broken} with a different configuration"
+    assert message in failing.stdout
     assert f"log: {log}" in failing.stdout and "cannot resume" in log.read_text()
     assert "rtmr reproduce: 1 run(s) failed: warehouse fixed-10 seed 0" in failing.stderr
 
