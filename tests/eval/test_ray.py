@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import secrets
 import shutil
 import signal
@@ -121,7 +122,13 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     log = side_file(killed, ".log").read_text()
     attempts = [line.split(" pid ")[1] for line in log.splitlines() if line.startswith("--- ") and " pid " in line]
     assert len(attempts) == 2 and attempts[0] == str(kill["pid"]) != attempts[1], log[-3000:]
-    assert f"resuming {killed} from" in log and "attempt 2: its last worker died" in first.stdout
+    assert "attempt 2: its last worker died" in first.stdout
+    # The retry resumed from the checkpoint: it did not train from zero (which would give the same
+    # numbers too: training is deterministic).
+    second = log.split("\n--- ")[1]  # the second attempt
+    resumed = re.search(rf"resuming\s+{re.escape(str(killed))}\s+from\s+\S+\s+at ([\d,]+) steps", second)
+    assert resumed and int(resumed.group(1).replace(",", "")) >= kill["env_steps"], second[:2000]
+    assert "stage 1/3" not in second
     # Two workers: besides the killed one, the tasks ran in at least two worker processes.
     runs = [out / "warehouse" / m / f"seed{s}" for m in ("full", "freeze") for s in (0, 1)]
     pids = {json.loads(side_file(r, ".lock").read_text())["pid"] for r in runs}
