@@ -469,8 +469,8 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
                 "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{0.9 * options.gpus_per_run:.2f}"}}
         task = ray.remote(**placement)(run_block)
         runs = [RunState(b, steps.get(b.specs[0], 0)) for b in blocks]  # per seed; 0: evaluation only
+        started = time.time()  # before any task can take its lock (``_poll`` compares)
         refs = {task.remote(str(out), r.block, preset, delay, episodes, eval_batch, deterministic): r for r in runs}
-        started = time.time()
         console = Console()
         live = Live(table(runs, 0.0), console=console, refresh_per_second=1, transient=False) \
             if progress and console.is_terminal else None
