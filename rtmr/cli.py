@@ -11,6 +11,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from rtmr.jax_cache import use_compilation_cache
+
 # name -> "module:function"; the modules keep their heavy imports inside the functions.
 SUBCOMMANDS = {
     "demo": "rtmr.demo:demo",
@@ -26,24 +28,24 @@ def _load(target: str):
     return getattr(importlib.import_module(module), function)
 
 
-def _compilation_cache() -> None:
-    """Keep XLA's compiled programs between runs (``JAX_COMPILATION_CACHE_DIR``, default
-    ``$XDG_CACHE_HOME/rtmr/jax`` or ``~/.cache/rtmr/jax``; set it to an empty string to turn it off).
-    A reproduction trains many runs of the same programs; each later one then starts in about a
-    second instead of recompiling."""
-    import os
+#: Flags whose value may be left out (``rtmr reproduce --ray``), and the value they then stand for.
+OPTIONAL_VALUES = {"reproduce": {"--ray": "default"}}
 
-    import jax
 
-    if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        jax.config.update("jax_compilation_cache_dir", os.path.join(base, "rtmr", "jax"))
+def _fill_optional_values(args: list[str]) -> list[str]:
+    flags = OPTIONAL_VALUES.get(args[0], {}) if args else {}
+    out = []
+    for i, arg in enumerate(args):
+        out.append(arg)
+        if arg in flags and (i + 1 == len(args) or args[i + 1].startswith("-")):
+            out.append(flags[arg])
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     import tyro
 
-    _compilation_cache()
+    use_compilation_cache()
     commands = {}
     for name, target in SUBCOMMANDS.items():
         try:
@@ -51,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         except ModuleNotFoundError as err:  # a layer not built yet
             if not (err.name or "").startswith("rtmr"):
                 raise
-    args = list(sys.argv[1:] if argv is None else argv)
+    args = _fill_optional_values(list(sys.argv[1:] if argv is None else argv))
     from rtmr.core.validation import ConfigError
 
     try:
