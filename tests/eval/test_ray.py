@@ -173,7 +173,6 @@ def test_a_block_of_seeds_is_split_into_the_run_folders_of_single_seeds(tmp_path
 
     from rtmr.eval.cluster import split_block
     from rtmr.eval.runs import evaluate_run
-    from rtmr.train import checkpoint as ckpt
     from rtmr.train.config import RunOptions, config_hash
     from rtmr.train.policy import load_config, load_policy
     from rtmr.train.loop import train_run
