@@ -16,22 +16,15 @@ method              overridden
 ``fixed-literal-N`` the plan bit, always: a request whenever t % N == 0
 ==================  =========================================================================
 
-Why the fixed-N schedule counts from the plan's arrival: with δ = 20 a literal "request every N
-steps" at N = 10 restarts the computation in progress on every request, so no plan ever arrives,
-yet the paper's Table 1 has Fixed Frequency (10) succeeding 90% of the time with ~4 plans per
-episode. Requesting N steps after each arrival gives, at δ = 20, one plan per N + δ steps: about
-4 in a ~100-step episode at N = 10, and fewer for larger N, in line with Table 1. The literal reading
-is kept as ``fixed-literal-N``.
+Why fixed-N counts from the plan's arrival (and the literal reading): ``docs/training.md``.
 
 Training uses the same functions as evaluation: ``apply_method`` for the action that is executed
 and ``learned_components`` for which parts of it the policy chose (PPO's log-probabilities count
 only those, ``rtmr.train.distribution``).
 
-**One compiled program for every method.** The functions below take either a ``Method`` or its
-traced form ``MethodCode`` (``method.code()``: the kind's index and N as int32 arrays) and compute
-every override, selecting by the code. The trainer passes the code as an argument of its jitted
-functions, so all methods and intervals share one compiled program (and one entry of the
-persistent compilation cache): a reproduction compiles once per environment, not once per method.
+**One compiled program for every method:** the functions below take a ``Method`` or its traced
+``MethodCode`` (``method.code()``) and select every override by the code, so all methods share one
+compiled program (``docs/training.md``).
 
 The avoid rule reads the egocentric image with the agent at its centre (for the gridworlds the
 agent's centre is the corner shared by the four central pixels; for odd sizes the centre pixel).
