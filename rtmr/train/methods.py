@@ -7,7 +7,7 @@ overrides part of it from the real-time state and the observation, and the rest 
 method              overridden
 ==================  =========================================================================
 ``full``            nothing (the paper's method)
-``freeze``          while w > 0 the control is Stay ("Freeze While Waiting")
+``freeze``          while w > 0 the control is Stay ("Freeze While Planning")
 ``avoid``           while w > 0 the control moves directly away from the nearest obstacle pixel
                     in view (image channel 0), along the axis of the larger offset; Stay when no
                     obstacle is in view ("Avoid Obstacles While Waiting")
