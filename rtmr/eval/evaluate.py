@@ -36,8 +36,13 @@ def _horizon(params: RealTimeParams) -> int:
     return int(horizon)
 
 
-def make_rollout(env: RealTimeEnv, act: BatchPolicy, num_steps: int) -> Callable:
-    """A jitted function (params, episode_ids [E]) -> per-episode results [E] (dict of arrays)."""
+def make_rollout(env: RealTimeEnv, act: BatchPolicy, num_steps: int, trace: Callable | None = None) -> Callable:
+    """A jitted function (params, episode_ids [E]) -> per-episode results [E] (dict of arrays).
+
+    With ``trace(act_keys [E], states [E], observations [E], actions [E], transition) -> {name: [E]}``
+    the results also hold ``"steps"``: those fields for every step, [T, E], plus ``active`` [T, E]
+    bool (the episode had not ended before the step); ``rtmr.eval.behaviour`` records with it.
+    """
 
     def rollout(params: RealTimeParams, episode_ids: jax.Array) -> dict[str, jax.Array]:
         root = jax.random.key(EVAL_SEED)
@@ -62,11 +67,13 @@ def make_rollout(env: RealTimeEnv, act: BatchPolicy, num_steps: int) -> Callable
             ended = (tr.terminated | tr.truncated) & ~done
             final = jax.tree.map(lambda m, f: jnp.where(ended, m, f), metrics, final)
             timed_out = timed_out | (ended & tr.truncated & ~tr.terminated)
+            step = None if trace is None else {"active": ~done, **trace(act_keys, state, obs, action, tr)}
             obs = jax.vmap(env.observe, in_axes=(0, None))(tr.state, params)
-            return (tr.state, obs, done | ended, timed_out, final), None
+            return (tr.state, obs, done | ended, timed_out, final), step
 
-        (state, _, done, timed_out, final), _ = jax.lax.scan(body, carry0, jnp.arange(num_steps))
-        return {**final, "done": done, "timeout": timed_out.astype(jnp.float32)}
+        (state, _, done, timed_out, final), steps = jax.lax.scan(body, carry0, jnp.arange(num_steps))
+        result = {**final, "done": done, "timeout": timed_out.astype(jnp.float32)}
+        return result if trace is None else {**result, "steps": steps}
 
     return jax.jit(rollout)
 
