@@ -1,0 +1,391 @@
+"""Behaviour records: when, why and how often a trained agent plans (``rtmr analyze``).
+
+The records come from the evaluation rollout itself (``rtmr.eval.evaluate.make_rollout``, same
+keys, same ``make_act`` policy with the method applied), through its per-step ``trace`` hook. One
+row per step an episode takes, read at the state s_t the agent chose from (before its action):
+
+=====================  ============================================================================
+field                  meaning
+=====================  ============================================================================
+``episode``, ``t``     evaluation episode index and step
+``request``            the executed plan bit a^p_t (after the method: fixed-N's schedule)
+``policy_request``     the policy's own plan bit, before any method override: the plan bit of the
+                       sampled joint action (sampled), or of the joint mode (deterministic; what
+                       ``full`` would execute). Differs from ``request`` only for fixed-N
+``p_request``          P(a^p = 1 | s_t) = Σ_c π(c, 1 | s_t), the policy's marginal, from its logits
+``wait``               w_t (0: nothing in flight)
+``plan_age``           the wrapper's plan age: steps since the current plan arrived (since reset
+                       while there is none)
+``has_plan``           p_t ≠ ∅
+``discard``            the request discards a computation in progress (a^p_t = 1 and w_t > 0)
+``deliver``            a plan arrives on this step (it is p_{t+1})
+``plan_distance``      agent centre to the current plan's polyline, world units (NaN: no plan)
+``goal_moved``         how far the goal has moved since the state the current plan was computed
+                       from (the state at its request), world units (NaN: no plan)
+``plan_blocked``       fraction of the plan's remaining waypoints (from the one nearest the agent
+                       on) where the agent's square would now overlap an obstacle (NaN: no plan)
+``obstacle_distance``  agent centre to the nearest obstacle centre, world units
+``goal_in_view``       the goal shows in the observation's goal channel
+``agent_x/y``,         positions at s_t, world units
+``goal_x/y``
+``outcome``            the episode's: success, collision or timeout
+=====================  ============================================================================
+
+The per-episode table holds the wrapper's own counters (``plans_requested``, ``plans_delivered``,
+``plans_discarded``) and the outcome; ``check_counters`` verifies the step rows against them.
+Only the gridworlds (Warehouse, Evade) are analysed: the fields need an agent, a goal and obstacles.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import io
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from rtmr.core.interface import ConfigError
+from rtmr.envs.gridworld.env import GridWorld
+from rtmr.envs.gridworld.observation import GOAL
+
+OUTCOMES = ("success", "collision", "timeout")
+#: Step fields written with integer format; the rest are floats (rounded to 4 significant digits).
+_INTEGER_FIELDS = ("episode", "t", "request", "policy_request", "wait", "plan_age", "has_plan", "discard",
+                   "deliver", "goal_in_view", "agent_x", "agent_y", "goal_x", "goal_y")
+
+
+@dataclasses.dataclass(frozen=True)
+class Records:
+    """The behaviour of one run at one δ and mode.
+
+    Attributes:
+        meta: run, env, method, preset, delay, deterministic, episodes, label.
+        steps: name -> [N] array, one row per step taken (episodes concatenated in order).
+        episodes: name -> [E] array, one row per episode (the wrapper's counters and the outcome).
+    """
+
+    meta: dict[str, Any]
+    steps: dict[str, np.ndarray]
+    episodes: dict[str, np.ndarray]
+
+
+# --- the per-step trace (inside the jitted rollout) --------------------------------------------
+
+
+def point_polyline_distance(point: jax.Array, waypoints: jax.Array, count: jax.Array) -> jax.Array:
+    """Distance from ``point`` [2] to the polyline through the first ``count`` of ``waypoints``
+    [K, 2]; [] float32, NaN when ``count == 0``."""
+    p = point.astype(jnp.float32)
+    a, b = waypoints[:-1], waypoints[1:]  # [K-1, 2] segments
+    ab = b - a
+    s = jnp.clip(jnp.sum((p - a) * ab, -1) / jnp.maximum(jnp.sum(ab * ab, -1), 1e-9), 0.0, 1.0)
+    seg = jnp.linalg.norm(a + s[:, None] * ab - p, axis=-1)
+    seg = jnp.where(jnp.arange(a.shape[0]) < count - 1, seg, jnp.inf)
+    first = jnp.linalg.norm(waypoints[0] - p)  # a one-waypoint plan is a point
+    d = jnp.minimum(jnp.min(seg), first)
+    return jnp.where(count > 0, d, jnp.nan)
+
+
+def plan_blocked_fraction(world: GridWorld, agent: jax.Array, waypoints: jax.Array, count: jax.Array,
+                          obstacles: jax.Array) -> jax.Array:
+    """Fraction of the plan's remaining waypoints (index >= that of the waypoint nearest ``agent``)
+    where the agent's square would overlap an obstacle at ``obstacles`` [K, 2]; NaN for no plan."""
+    idx = jnp.arange(waypoints.shape[0])
+    valid = idx < count
+    d = jnp.where(valid, jnp.linalg.norm(waypoints - agent.astype(jnp.float32), axis=-1), jnp.inf)
+    remaining = valid & (idx >= jnp.argmin(d))
+    cells = jnp.round(waypoints).astype(jnp.int32)
+    blocked = jax.vmap(lambda c: jnp.any(world.hits(c, obstacles)))(cells)
+    n = jnp.sum(remaining)
+    return jnp.where(n > 0, jnp.sum(blocked & remaining) / jnp.maximum(n, 1), jnp.nan)
+
+
+def make_trace(env: Any, policy_apply: Any, deterministic: bool):
+    """The ``trace`` for ``make_rollout``: the step fields of the module docstring (all but the
+    goal's movement, which needs the request history and is added by ``derive``)."""
+    world = env.env
+    if not isinstance(world, GridWorld):
+        raise ConfigError(f"env={env.name!r} is not allowed: analysis needs a gridworld (Warehouse, Evade)")
+    n_control = env.n_control
+
+    def one(state, observation):
+        es = state.env_state
+        plan = state.plan
+        obstacles = es.obstacles.position
+        return {
+            "plan_distance": point_polyline_distance(es.agent, plan.waypoints, plan.count),
+            "plan_blocked": plan_blocked_fraction(world, es.agent, plan.waypoints, plan.count, obstacles),
+            "obstacle_distance": jnp.min(jnp.linalg.norm((obstacles - es.agent).astype(jnp.float32), axis=-1)),
+            "goal_in_view": jnp.any(observation.base[..., GOAL] > 0),
+        }
+
+    def trace(keys, states, observations, actions, transition):
+        logits = policy_apply.logits(policy_apply.params, observations)
+        own = policy_apply(policy_apply.params, observations, keys, deterministic)
+        es = states.env_state
+        return {
+            "t": states.t,
+            "request": actions >= n_control,
+            "policy_request": own >= n_control,
+            "p_request": jnp.sum(jax.nn.softmax(logits, axis=-1)[..., n_control:], axis=-1),
+            "wait": states.wait,
+            "plan_age": states.plan_age,
+            "has_plan": states.plan.count > 0,
+            "discard": (actions >= n_control) & (states.wait > 0),
+            "deliver": transition.state.plans_delivered > states.plans_delivered,
+            "agent_x": es.agent[:, 0],
+            "agent_y": es.agent[:, 1],
+            "goal_x": es.goal.position[:, 0],
+            "goal_y": es.goal.position[:, 1],
+            **jax.vmap(one)(states, observations),
+        }
+
+    return trace
+
+
+# --- collecting and deriving (host side) ------------------------------------------------------
+
+
+def collect(env: Any, params: Any, loaded: Any, episodes: int, deterministic: bool, batch: int = 256,
+            meta: dict[str, Any] | None = None) -> Records:
+    """Run ``episodes`` evaluation episodes of ``loaded`` (``rtmr.train.checkpoint.load_policy``)
+    through the evaluation rollout and record every step.
+
+    Args:
+        env, params: the real-time environment and its params (δ as analysed).
+        loaded: the trained policy with its method.
+        episodes: E, the evaluation episodes 0 .. E-1 (the same start states as ``rtmr evaluate``).
+        deterministic: take the mode instead of sampling.
+        batch: episodes run together (static; the last chunk is padded).
+        meta: extra fields for ``Records.meta``.
+    """
+    from rtmr.eval.evaluate import _horizon, make_rollout
+    from rtmr.train.checkpoint import make_act
+
+    if episodes < 1:
+        raise ConfigError(f"episodes={episodes} is not allowed: it must be >= 1")
+    act = make_act(loaded, deterministic=deterministic)
+    rollout = make_rollout(env, act, _horizon(params), trace=make_trace(env, loaded.policy_apply, deterministic))
+    batch = min(batch, episodes)
+    steps, finals = [], []
+    for start in range(0, episodes, batch):
+        out = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))
+        keep = min(batch, episodes - start)
+        trace = {k: np.asarray(v)[:, :keep] for k, v in out.pop("steps").items()}  # [T, keep]
+        finals.append({k: np.asarray(v)[:keep] for k, v in out.items()})
+        ids = np.broadcast_to(np.arange(start, start + keep), trace["active"].shape)
+        # episode-major order: transpose to [keep, T] before selecting the steps taken
+        active = trace.pop("active").T
+        rows = {"episode": ids.T[active], **{k: v.T[active] for k, v in trace.items()}}
+        steps.append(rows)
+    per_episode = {k: np.concatenate([f[k] for f in finals]) for k in finals[0]}
+    if not per_episode["done"].all():
+        raise RuntimeError("an analysed episode did not end within the horizon")
+    step_rows = {k: np.concatenate([s[k] for s in steps]) for k in steps[0]}
+    return derive(step_rows, per_episode, dict(meta or {}, episodes=episodes, deterministic=deterministic))
+
+
+def outcome_codes(per_episode: dict[str, np.ndarray]) -> np.ndarray:
+    """[E] int index into ``OUTCOMES`` (success, collision, timeout)."""
+    success = np.asarray(per_episode["success"]) > 0
+    collision = np.asarray(per_episode["collision"]) > 0
+    return np.where(collision, 1, np.where(success, 0, 2))
+
+
+def plan_sources(request: np.ndarray, deliver: np.ndarray) -> np.ndarray:
+    """For one episode's steps [L]: the step whose state the current plan p_t was computed from
+    (its request step), or -1 while there is no plan.
+
+    A plan delivered on step d (it is p_{d+1}) was requested on the latest request step before d;
+    p_t is the plan of the latest delivery before t.
+    """
+    idx = np.arange(len(request))
+    last_request = np.maximum.accumulate(np.where(request, idx, -1))
+    last_delivery = np.maximum.accumulate(np.where(deliver, idx, -1))
+    before = np.concatenate([[-1], last_delivery[:-1]])  # latest delivery strictly before t
+    return np.where(before >= 0, last_request[np.maximum(before, 0)], -1)
+
+
+def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], meta: dict[str, Any]) -> Records:
+    """Add the fields that need an episode's history (``goal_moved``) and the outcomes."""
+    steps = {k: np.asarray(v) for k, v in steps.items()}
+    episode = steps["episode"]
+    goal = np.stack([steps["goal_x"], steps["goal_y"]], -1).astype(np.float32)
+    moved = np.full(len(episode), np.nan, np.float32)
+    bounds = np.flatnonzero(np.diff(episode)) + 1
+    for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, len(episode)]):
+        source = plan_sources(steps["request"][lo:hi], steps["deliver"][lo:hi])
+        has = source >= 0
+        if not np.array_equal(has, steps["has_plan"][lo:hi]):
+            raise RuntimeError(f"episode {episode[lo]}: the request history does not explain the plans seen")
+        g = goal[lo:hi]
+        moved[lo:hi][has] = np.linalg.norm(g[has] - g[source[has]], axis=-1)
+    steps["goal_moved"] = moved
+    codes = outcome_codes(per_episode)
+    steps["outcome"] = np.asarray(OUTCOMES)[codes[episode]]
+    episodes = {
+        "episode": np.arange(len(codes)),
+        "outcome": np.asarray(OUTCOMES)[codes],
+        **{k: np.asarray(per_episode[k]).astype(np.int64) for k in ("length", "plans_requested", "plans_delivered", "plans_discarded")},
+        "return": np.asarray(per_episode["return"], np.float32),
+    }
+    episodes["plans_in_flight"] = episodes["plans_requested"] - episodes["plans_delivered"] - episodes["plans_discarded"]
+    return Records(meta=meta, steps=steps, episodes=episodes)
+
+
+def check_counters(records: Records) -> dict[str, bool]:
+    """Whether the step rows add up to the wrapper's own per-episode counters (and lengths)."""
+    steps, ep = records.steps, records.episodes
+    n = len(ep["episode"])
+    count = lambda field: np.bincount(steps["episode"], weights=steps[field].astype(np.float64), minlength=n)  # noqa: E731
+    return {
+        "plans_requested": bool(np.array_equal(count("request"), ep["plans_requested"])),
+        "plans_delivered": bool(np.array_equal(count("deliver"), ep["plans_delivered"])),
+        "plans_discarded": bool(np.array_equal(count("discard"), ep["plans_discarded"])),
+        "length": bool(np.array_equal(np.bincount(steps["episode"], minlength=n), ep["length"])),
+        "in_flight_is_0_or_1": bool(np.isin(ep["plans_in_flight"], (0, 1)).all()),
+    }
+
+
+# --- tables on disk ---------------------------------------------------------------------------
+
+
+def _format(name: str, values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values)
+    if values.dtype.kind in "US":
+        return values.astype(str)
+    if values.dtype == bool or name in _INTEGER_FIELDS or values.dtype.kind in "iu":
+        return values.astype(np.int64).astype(str)
+    out = np.char.mod("%.4g", values.astype(np.float64))
+    return np.where(np.isnan(values), "", out)
+
+
+def write_table(path: str | Path, table: dict[str, np.ndarray]) -> None:
+    """A gzip CSV with one column per field (empty cells are NaN)."""
+    names = list(table)
+    columns = [_format(k, table[k]) for k in names]
+    text = io.StringIO()
+    text.write(",".join(names) + "\n")
+    for row in zip(*columns):
+        text.write(",".join(row) + "\n")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with gzip.open(path, "wt", compresslevel=6) as f:
+        f.write(text.getvalue())
+
+
+def read_table(path: str | Path) -> dict[str, np.ndarray]:
+    """The inverse of ``write_table``: numeric columns as float64 (NaN for empty), text as str."""
+    with gzip.open(path, "rt") as f:
+        header = f.readline().rstrip("\n").split(",")
+        cells = [line.rstrip("\n").split(",") for line in f]
+    table = {}
+    for i, name in enumerate(header):
+        column = [row[i] for row in cells]
+        try:
+            table[name] = np.array([float(c) if c else np.nan for c in column])
+        except ValueError:
+            table[name] = np.array(column)
+    return table
+
+
+# --- summary ----------------------------------------------------------------------------------
+
+#: Summary fields in table order: (key, column title, format).
+SUMMARY_COLUMNS = (
+    ("requests", "requests / ep", "{:.2f}"),
+    ("delivered", "delivered / ep", "{:.2f}"),
+    ("discarded", "discarded / ep", "{:.2f}"),
+    ("in_flight", "in flight at end / ep", "{:.2f}"),
+    ("share_while_waiting", "requests while waiting", "{:.0%}"),
+    ("plan_age_at_request", "plan age at request", "{:.1f}"),
+    ("goal_moved_at_request", "goal moved at request", "{:.1f}"),
+    ("blocked_at_request", "plan blocked at request", "{:.0%}"),
+    ("steps_between_requests", "steps between requests", "{:.1f}"),
+    ("mean_p_request", "mean P(request)", "{:.3f}"),
+    ("policy_request_rate", "policy's own request rate", "{:.3f}"),
+    ("success_rate", "success", "{:.1%}"),
+    ("collision_rate", "collision", "{:.1%}"),
+    ("timeout_rate", "time-out", "{:.1%}"),
+    ("timeout_still_share", "time-outs: last 50 steps standing still", "{:.0%}"),
+)
+
+
+def request_intervals(records: Records) -> np.ndarray:
+    """Steps between consecutive requests within an episode, [M] int."""
+    s = records.steps
+    idx = np.flatnonzero(s["request"])
+    if idx.size < 2:
+        return np.zeros(0, np.int64)
+    same = s["episode"][idx[1:]] == s["episode"][idx[:-1]]
+    return (s["t"][idx[1:]] - s["t"][idx[:-1]])[same].astype(np.int64)
+
+
+def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.ndarray:
+    """[N] bool: the step rows among the last ``n`` of episodes that ended with ``outcome``."""
+    s = records.steps
+    length = records.episodes["length"][s["episode"]]
+    return (s["outcome"] == outcome) & (s["t"] >= length - n)
+
+
+def summarise(records: Records) -> dict[str, Any]:
+    """The summary of one run's records: means per episode, shares over requests, outcome rates.
+
+    Means "at request" are over the requests made with a plan (plan age: over all requests, with
+    the wrapper's plan age, counted from reset before the first plan). NaN where nothing counts.
+    """
+    s, ep = records.steps, records.episodes
+    req = s["request"].astype(bool)
+    n_req = int(req.sum())
+    with_plan = req & s["has_plan"].astype(bool)
+    nanmean = lambda v: float(np.nanmean(v)) if np.size(v) and not np.all(np.isnan(v)) else float("nan")  # noqa: E731
+    intervals = request_intervals(records)
+    still = np.zeros(0, bool)
+    timeouts = last_steps(records)
+    if timeouts.any():
+        # standing still: the position did not change from the step before (within the episode)
+        pos = np.stack([s["agent_x"], s["agent_y"]], -1)
+        moved = np.r_[True, np.any(pos[1:] != pos[:-1], -1) | (s["episode"][1:] != s["episode"][:-1])]
+        still = ~moved[timeouts]
+    out = {
+        **{k: records.meta.get(k) for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
+        "steps": int(len(req)),
+        "requests": float(ep["plans_requested"].mean()),
+        "delivered": float(ep["plans_delivered"].mean()),
+        "discarded": float(ep["plans_discarded"].mean()),
+        "in_flight": float(ep["plans_in_flight"].mean()),
+        "share_while_waiting": float((req & (s["wait"] > 0)).sum() / n_req) if n_req else float("nan"),
+        "requests_before_first_plan": float((req & ~s["has_plan"].astype(bool)).sum() / max(len(ep["episode"]), 1)),
+        "plan_age_at_request": nanmean(s["plan_age"][req].astype(float)),
+        "goal_moved_at_request": nanmean(s["goal_moved"][with_plan]),
+        "blocked_at_request": nanmean(s["plan_blocked"][with_plan]),
+        "steps_between_requests": nanmean(intervals.astype(float)),
+        "mean_p_request": float(np.mean(s["p_request"])) if len(req) else float("nan"),
+        "max_p_request": float(np.max(s["p_request"])) if len(req) else float("nan"),
+        "policy_request_rate": float(np.mean(s["policy_request"])) if len(req) else float("nan"),
+        "executed_request_rate": float(np.mean(req)) if len(req) else float("nan"),
+        "success_rate": float(np.mean(ep["outcome"] == "success")),
+        "collision_rate": float(np.mean(ep["outcome"] == "collision")),
+        "timeout_rate": float(np.mean(ep["outcome"] == "timeout")),
+        "mean_length": float(ep["length"].mean()),
+        "timeout_still_share": float(still.mean()) if still.size else float("nan"),
+        "counters_agree": check_counters(records),
+    }
+    return out
+
+
+def markdown_table(summaries: list[dict[str, Any]]) -> str:
+    """One row per analysed run."""
+    head = ["run", "mode", *[title for _, title, _ in SUMMARY_COLUMNS]]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in summaries:
+        mode = "deterministic" if s["deterministic"] else "sampled"
+        cells = [str(s["method"]), mode]
+        for key, _, fmt in SUMMARY_COLUMNS:
+            v = s[key]
+            cells.append("–" if v is None or (isinstance(v, float) and np.isnan(v)) else fmt.format(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
