@@ -16,6 +16,7 @@ SUBCOMMANDS = {
     "train": "rtmr.train.commands:train",
     "evaluate": "rtmr.eval.commands:evaluate",
     "reproduce": "rtmr.eval.commands:reproduce",
+    "analyze": "rtmr.eval.analyze:analyze",
 }
 
 

@@ -1,0 +1,185 @@
+"""``rtmr analyze`` on a smoke run: the records come from the evaluation path, add up to the
+wrapper's counters, carry the policy's own request probability, and the figures are written."""
+
+import json
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from PIL import Image
+
+import rtmr
+from rtmr.eval import behaviour
+from rtmr.eval.evaluate import EVAL_SEED, evaluate
+from rtmr.train import checkpoint as ckpt
+from rtmr.train import distribution
+from rtmr.train.methods import parse_method
+
+EPISODES = 12
+
+
+def rtmr_cli(*args, timeout=1500):
+    return subprocess.run([sys.executable, "-m", "rtmr.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("analysis") / "smoke-full"
+    trained = rtmr_cli("train", "--env", "warehouse", "--preset", "smoke", "--out", str(out), "--no-progress",
+                       "--no-tensorboard")
+    assert trained.returncode == 0, trained.stderr[-3000:]
+    return out
+
+
+@pytest.fixture(scope="module")
+def loaded(run):
+    loaded = ckpt.load_policy(run)
+    env, params = ckpt.make_env(loaded.config)
+    return loaded, env, params
+
+
+def first_observations(env, params, n):
+    """The evaluation's start states and observations of episodes 0 .. n-1."""
+    reset_root = jax.random.split(jax.random.key(EVAL_SEED), 3)[0]
+    keys = jax.vmap(lambda i: jax.random.fold_in(reset_root, i))(jnp.arange(n))
+    states = jax.vmap(env.init, in_axes=(0, None))(keys, params)
+    return states, jax.vmap(env.observe, in_axes=(0, None))(states, params)
+
+
+# --- pure helpers ---------------------------------------------------------------------------
+
+
+def test_plan_sources_follow_the_latest_request_before_each_delivery():
+    #              t: 0  1  2  3  4  5  6  7  8
+    request = np.array([1, 0, 1, 0, 0, 0, 1, 0, 0], bool)
+    deliver = np.array([0, 0, 0, 0, 1, 0, 0, 0, 1], bool)
+    # the plan delivered on step 4 was requested on step 2 (step 0's was discarded) and is p_5..p_8
+    assert behaviour.plan_sources(request, deliver).tolist() == [-1, -1, -1, -1, -1, 2, 2, 2, 2]
+
+
+def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
+    waypoints = jnp.array([[0, 0], [10, 0], [10, 10], [99, 99]], jnp.float32)
+    d = behaviour.point_polyline_distance(jnp.array([5, 3]), waypoints, jnp.int32(3))
+    assert float(d) == pytest.approx(3.0)
+    d = behaviour.point_polyline_distance(jnp.array([13, 10]), waypoints, jnp.int32(3))
+    assert float(d) == pytest.approx(3.0)  # beyond the end: to the last valid waypoint, not to (99, 99)
+    assert float(behaviour.point_polyline_distance(jnp.array([3, 4]), waypoints, jnp.int32(1))) == pytest.approx(5.0)
+    assert np.isnan(float(behaviour.point_polyline_distance(jnp.array([3, 4]), waypoints, jnp.int32(0))))
+
+
+def test_blocked_fraction_counts_only_the_remaining_waypoints():
+    env, _ = rtmr.make("Warehouse-v0", delay=2)
+    world = env.env
+    waypoints = jnp.array([[10, 10], [12, 10], [14, 10], [16, 10], [0, 0]], jnp.float32)
+    assert world.obstacle_size == 2  # a 4 x 4 robot: the agent's square overlaps it within 4 units
+    obstacle = jnp.array([[16, 10]], jnp.int32)  # blocks waypoints 2 (2 units off) and 3 (on it)
+    # the agent is nearest waypoint 1: the remaining path is waypoints 1, 2, 3 (the 5th is padding)
+    f = behaviour.plan_blocked_fraction(world, jnp.array([12, 11]), waypoints, jnp.int32(4), obstacle)
+    assert float(f) == pytest.approx(2 / 3)
+    f = behaviour.plan_blocked_fraction(world, jnp.array([17, 10]), waypoints, jnp.int32(4), obstacle)
+    assert float(f) == pytest.approx(1.0)  # only waypoint 3 remains
+    assert np.isnan(float(behaviour.plan_blocked_fraction(world, jnp.array([12, 11]), waypoints, jnp.int32(0), obstacle)))
+
+
+# --- on the smoke run -----------------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("deterministic", [False, True])
+def test_records_add_up_to_the_wrapper_counters_and_to_the_evaluator(loaded, deterministic):
+    policy, env, params = loaded
+    records = behaviour.collect(env, params, policy, EPISODES, deterministic, batch=8)
+    assert all(behaviour.check_counters(records).values()), behaviour.check_counters(records)
+    s, ep = records.steps, records.episodes
+    n = np.bincount(s["episode"], minlength=EPISODES)
+    assert n.tolist() == ep["length"].tolist()
+    assert (s["t"] == np.concatenate([np.arange(k) for k in n])).all()  # every step of every episode, in order
+    # the same episodes as rtmr evaluate: the records come from its rollout, not a copy of it
+    evaluated = evaluate(env, params, ckpt.make_act(policy, deterministic), episodes=EPISODES, batch=8)["episodes"]
+    for key in ("plans_requested", "plans_delivered", "plans_discarded", "length"):
+        assert ep[key].tolist() == [int(v) for v in evaluated[key]], key
+    outcome = np.where(np.asarray(evaluated["collision"]) > 0, "collision",
+                       np.where(np.asarray(evaluated["success"]) > 0, "success", "timeout"))
+    assert ep["outcome"].tolist() == outcome.tolist()
+    # the request bit, the discard flag and w agree with each other step by step
+    assert ((s["discard"] == 1) == ((s["request"] == 1) & (s["wait"] > 0))).all()
+    waiting_next = np.r_[s["wait"][1:], 0]
+    same = np.r_[s["episode"][1:] == s["episode"][:-1], False]
+    assert (waiting_next[same & s["request"].astype(bool)] == 20).all()  # δ = 20 after every request
+    # a plan exists exactly from the step after a delivery; its distance and staleness are defined then
+    assert (np.isnan(s["plan_distance"]) == ~s["has_plan"].astype(bool)).all()
+    assert (np.isnan(s["goal_moved"]) == ~s["has_plan"].astype(bool)).all()
+    assert ((s["obstacle_distance"] >= 0) & np.isfinite(s["obstacle_distance"])).all()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("deterministic", [False, True])
+def test_request_probability_is_the_policy_marginal(loaded, deterministic):
+    policy, env, params = loaded
+    records = behaviour.collect(env, params, policy, EPISODES, deterministic, batch=8)
+    s = records.steps
+    p = s["p_request"]
+    assert ((p >= 0) & (p <= 1)).all()
+    # on the first step, recompute from the policy's logits at the evaluation's start observations
+    _, obs = first_observations(env, params, EPISODES)
+    logits = policy.policy_apply.logits(policy.policy_apply.params, obs)
+    marginal = np.asarray(jax.nn.softmax(logits, -1)[:, 5:].sum(-1))
+    first = s["t"] == 0
+    np.testing.assert_allclose(p[first], marginal, rtol=1e-5, atol=1e-6)
+    if deterministic:
+        # full executes the joint mode; its plan bit is the request (not P > 1/2 of the marginal)
+        assert (s["request"][first] == (np.asarray(distribution.mode(logits)) >= 5)).all()
+    else:
+        # sampled: the executed requests are draws from p (a 4-sigma binomial check over all steps)
+        sigma = np.sqrt(np.sum(p * (1 - p))) / len(p)
+        assert abs(s["request"].mean() - p.mean()) < 4 * sigma + 1e-9
+    assert (s["policy_request"] == s["request"]).all()  # full overrides nothing
+
+
+@pytest.mark.slow
+def test_a_fixed_schedule_records_the_executed_and_the_policys_own_bit(loaded):
+    policy, env, params = loaded
+    fixed = policy._replace(method=parse_method("fixed-20"))
+    records = behaviour.collect(env, params, fixed, EPISODES, False, batch=8)
+    s = records.steps
+    assert all(behaviour.check_counters(records).values())
+    req = s["request"].astype(bool)
+    assert req[s["t"] == 0].all()  # the schedule's first request
+    assert (s["plan_age"][req & s["has_plan"].astype(bool)] == 20).all()  # then 20 steps after each arrival
+    assert set(behaviour.request_intervals(records).tolist()) <= {41}  # δ + N + 1 (arrival on the δ-th step)
+    assert (s["discard"] == 0).all()
+    # the policy's own (sampled, untrained-for-this) bit is recorded too, and it is not the schedule
+    assert (s["policy_request"] != s["request"]).any()
+
+
+@pytest.mark.slow
+def test_the_command_writes_records_a_summary_and_readable_figures(run, tmp_path):
+    out = tmp_path / "out"
+    result = rtmr_cli("analyze", str(run), str(run), "--episodes", str(EPISODES), "--batch", "8", "--sampled",
+                      "--out", str(out), "--timelines", "2")
+    assert result.returncode == 0, result.stderr[-3000:]
+    summaries = json.loads((out / "summary.json").read_text())
+    assert len(summaries) == 2 and summaries[0]["deterministic"] is False
+    assert all(summaries[0]["counters_agree"].values())
+    assert summaries[0]["delay"] == "20" and summaries[0]["preset"] == "smoke" and summaries[0]["episodes"] == EPISODES
+    assert "| full | sampled |" in (out / "summary.md").read_text()
+    label = f"{run.name}-d20-sampled"
+    steps = behaviour.read_table(out / f"steps-{label}.csv.gz")
+    episodes = behaviour.read_table(out / f"episodes-{label}.csv.gz")
+    requested = np.bincount(steps["episode"].astype(int), weights=steps["request"], minlength=EPISODES)
+    assert requested.tolist() == episodes["plans_requested"].tolist()
+    assert summaries[0]["requests"] == pytest.approx(episodes["plans_requested"].mean())
+    for name in ("request_probability", "request_timing", "timeouts", f"timeline-{label}"):
+        image = Image.open(out / f"{name}.png")
+        assert image.width >= 400 and image.height >= 250, name
+        assert len(np.unique(np.asarray(image.convert("L")))) > 10, name  # something is drawn
+
+
+def test_bad_arguments_are_refused_with_their_names(tmp_path):
+    both = rtmr_cli("analyze", str(tmp_path), "--deterministic", "--sampled")
+    assert both.returncode == 2 and "--deterministic and --sampled" in both.stderr
+    missing = rtmr_cli("analyze", str(tmp_path / "nothing"))
+    assert missing.returncode == 2 and "run_dir=" in missing.stderr
