@@ -8,6 +8,7 @@ row per step an episode takes, read at the state s_t the agent chose from (befor
 field                  meaning
 =====================  ============================================================================
 ``episode``, ``t``     evaluation episode index and step
+``control``            the executed control a^c_t (0-4: Up, Down, Right, Left, Stay; after the method)
 ``request``            the executed plan bit a^p_t (after the method: fixed-N's schedule)
 ``policy_request``     the policy's own plan bit, before any method override: the plan bit of the
                        sampled joint action (sampled), or of the joint mode (deterministic; what
@@ -48,13 +49,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rtmr.core.interface import ConfigError
+from rtmr.core.interface import STAY, ConfigError
 from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.observation import GOAL
 
 OUTCOMES = ("success", "collision", "timeout")
 #: Step fields written with integer format; the rest are floats (rounded to 4 significant digits).
-_INTEGER_FIELDS = ("episode", "t", "request", "policy_request", "wait", "plan_age", "has_plan", "discard",
+_INTEGER_FIELDS = ("episode", "t", "control", "request", "policy_request", "wait", "plan_age", "has_plan", "discard",
                    "deliver", "goal_in_view", "agent_x", "agent_y", "goal_x", "goal_y")
 
 
@@ -129,6 +130,7 @@ def make_trace(env: Any, policy_apply: Any, deterministic: bool):
         es = states.env_state
         return {
             "t": states.t,
+            "control": actions % n_control,
             "request": actions >= n_control,
             "policy_request": own >= n_control,
             "p_request": jnp.sum(jax.nn.softmax(logits, axis=-1)[..., n_control:], axis=-1),
@@ -301,16 +303,19 @@ SUMMARY_COLUMNS = (
     ("discarded", "discarded / ep", "{:.2f}"),
     ("in_flight", "in flight at end / ep", "{:.2f}"),
     ("share_while_waiting", "requests while waiting", "{:.0%}"),
+    ("requests_before_first_plan", "requests before the first plan / ep", "{:.2f}"),
     ("plan_age_at_request", "plan age at request", "{:.1f}"),
     ("goal_moved_at_request", "goal moved at request", "{:.1f}"),
     ("blocked_at_request", "plan blocked at request", "{:.0%}"),
     ("steps_between_requests", "steps between requests", "{:.1f}"),
     ("mean_p_request", "mean P(request)", "{:.3f}"),
+    ("max_p_request", "max P(request)", "{:.3f}"),
     ("policy_request_rate", "policy's own request rate", "{:.3f}"),
     ("success_rate", "success", "{:.1%}"),
     ("collision_rate", "collision", "{:.1%}"),
     ("timeout_rate", "time-out", "{:.1%}"),
     ("timeout_still_share", "time-outs: last 50 steps standing still", "{:.0%}"),
+    ("timeout_stay_share", "time-outs: last 50 steps choosing Stay", "{:.0%}"),
 )
 
 
@@ -334,8 +339,8 @@ def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.nd
 def summarise(records: Records) -> dict[str, Any]:
     """The summary of one run's records: means per episode, shares over requests, outcome rates.
 
-    Means "at request" are over the requests made with a plan (plan age: over all requests, with
-    the wrapper's plan age, counted from reset before the first plan). NaN where nothing counts.
+    Means "at request" (plan age, goal moved, plan blocked) are over the requests made with a
+    plan; ``requests_before_first_plan`` counts the others. NaN where nothing counts.
     """
     s, ep = records.steps, records.episodes
     req = s["request"].astype(bool)
@@ -343,13 +348,18 @@ def summarise(records: Records) -> dict[str, Any]:
     with_plan = req & s["has_plan"].astype(bool)
     nanmean = lambda v: float(np.nanmean(v)) if np.size(v) and not np.all(np.isnan(v)) else float("nan")  # noqa: E731
     intervals = request_intervals(records)
-    still = np.zeros(0, bool)
+    still = stay = np.zeros(0, bool)
     timeouts = last_steps(records)
     if timeouts.any():
-        # standing still: the position did not change from the step before (within the episode)
+        # standing still: the step's control left the agent where it was (Stay, or a move blocked
+        # by a wall); the position at t+1 is the next row's, except at an episode's last step
         pos = np.stack([s["agent_x"], s["agent_y"]], -1)
-        moved = np.r_[True, np.any(pos[1:] != pos[:-1], -1) | (s["episode"][1:] != s["episode"][:-1])]
-        still = ~moved[timeouts]
+        same_episode = s["episode"][1:] == s["episode"][:-1]
+        unmoved = np.r_[np.all(pos[1:] == pos[:-1], -1) & same_episode, False]
+        last = np.r_[~same_episode, True]
+        keep = timeouts & ~last
+        still = unmoved[keep]
+        stay = s["control"][keep] == STAY
     out = {
         **{k: records.meta.get(k) for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
         "steps": int(len(req)),
@@ -359,7 +369,7 @@ def summarise(records: Records) -> dict[str, Any]:
         "in_flight": float(ep["plans_in_flight"].mean()),
         "share_while_waiting": float((req & (s["wait"] > 0)).sum() / n_req) if n_req else float("nan"),
         "requests_before_first_plan": float((req & ~s["has_plan"].astype(bool)).sum() / max(len(ep["episode"]), 1)),
-        "plan_age_at_request": nanmean(s["plan_age"][req].astype(float)),
+        "plan_age_at_request": nanmean(s["plan_age"][with_plan].astype(float)),
         "goal_moved_at_request": nanmean(s["goal_moved"][with_plan]),
         "blocked_at_request": nanmean(s["plan_blocked"][with_plan]),
         "steps_between_requests": nanmean(intervals.astype(float)),
@@ -372,6 +382,7 @@ def summarise(records: Records) -> dict[str, Any]:
         "timeout_rate": float(np.mean(ep["outcome"] == "timeout")),
         "mean_length": float(ep["length"].mean()),
         "timeout_still_share": float(still.mean()) if still.size else float("nan"),
+        "timeout_stay_share": float(stay.mean()) if stay.size else float("nan"),
         "counters_agree": check_counters(records),
     }
     return out

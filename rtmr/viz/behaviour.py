@@ -19,7 +19,9 @@ from rtmr.viz.plots import _pyplot
 
 OUTCOME_COLOURS = {"success": "tab:green", "collision": "tab:red", "timeout": "tab:orange"}
 #: Bins with fewer steps than this are not drawn (their mean would be noise).
-MIN_BIN = 20
+MIN_BIN = 50
+#: Bottom of the log probability axis; rates of 0 are drawn on it.
+FLOOR = 1e-3
 
 
 def mode_name(meta: dict[str, Any]) -> str:
@@ -53,35 +55,42 @@ def _binned(x: np.ndarray, y: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray
 
 
 def plot_request_probability(records: Sequence[Records], path: str) -> None:
-    """P(a^p = 1 | s) against plan age, against how far the goal moved since the plan's state, and
-    against the fraction of the plan's remaining path now under obstacles. Solid: the policy's own
-    probability; dashed: the executed request rate (differs for fixed-N, whose schedule decides)."""
+    """P(a^p = 1 | s) against plan age, against how far the goal moved since the plan's state,
+    against the fraction of the plan's remaining path now under obstacles, and against the nearest
+    obstacle's distance. Solid: the policy's own probability; dashed: the executed request rate
+    (differs for fixed-N, whose schedule decides)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharey=True)
+    axes = axes.reshape(-1)
     cmap = plt.get_cmap("tab10")
     max_age = max(int(np.max(r.steps["plan_age"], initial=1)) for r in records)
     panels = (
-        ("plan_age", np.arange(0, min(max_age, 200) + 6, 5), "plan age (steps since the plan arrived; since reset before one)"),
+        ("plan_age", np.arange(0, min(max_age, 150) + 3, 2), "plan age (steps since the plan arrived; since reset before one)"),
         ("goal_moved", np.arange(0, 62, 4), "goal moved since the plan's state (world units; steps with a plan)"),
         ("plan_blocked", np.array([0, 1e-6, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0 + 1e-6]), "fraction of the remaining plan under obstacles"),
+        ("obstacle_distance", np.arange(0, 82, 2), "nearest obstacle (centre distance, world units)"),
     )
     for i, r in enumerate(records):
         colour = cmap(i % 10)
         for ax, (field, edges, _) in zip(axes, panels):
             x = r.steps[field].astype(float)
             for y, style, suffix in ((r.steps["p_request"], "-", "P(request) of the policy"),
-                                     (r.steps["request"].astype(float), "--", "executed request rate")):
+                                     (r.steps["request"].astype(float), "--", "executed request rate (0 on the floor)")):
                 c, m, _ = _binned(x, y, edges)
+                m = np.maximum(m, FLOOR)  # a rate of 0 shows on the log axis's floor
                 if c.size:
                     ax.plot(c, m, style, marker="o" if style == "-" else None, ms=3, color=colour,
                             label=f"{run_label(r.meta)}: {suffix}")
     for ax, (_, _, xlabel) in zip(axes, panels):
         ax.set_xlabel(xlabel, fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("P(a^p = 1 | s)  /  request rate")
-    axes[0].set_ylim(bottom=0)
+    for ax in axes[::2]:
+        ax.set_ylabel("P(a^p = 1 | s)  /  request rate (log)")
+    # log scale: a learned request head sits at a few percent, an untrained one (fixed-N) near 1/2
+    axes[0].set_yscale("log")
+    axes[0].set_ylim(FLOOR * 0.9, 1.05)
     axes[0].legend(fontsize=7)
-    fig.suptitle(title(records, f"Request probability by plan age and staleness (bins with ≥ {MIN_BIN} steps)"), fontsize=9)
+    fig.suptitle(title(records, f"Request probability by plan age, staleness and obstacle distance (bins with ≥ {MIN_BIN} steps)"), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -163,10 +172,11 @@ def plot_timelines(records: Records, path: str, n: int = 3) -> None:
         axes[-1, col].set_xlabel("t (steps)")
     for row, name in enumerate(("request / P(request)", "w (wait)", "plan age", "nearest obstacle\n(centre distance)")):
         axes[row, 0].set_ylabel(name, fontsize=8)
-    if episodes:
-        axes[0, 0].legend(fontsize=6, loc="upper right")
     fig.suptitle(title([records], "Episode timelines (vertical band: the outcome at the last step)"), fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    if episodes:
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, fontsize=7, loc="upper center", ncol=4, bbox_to_anchor=(0.5, 0.935))
     fig.savefig(path, dpi=70)
     plt.close(fig)
 

@@ -183,3 +183,14 @@ def test_bad_arguments_are_refused_with_their_names(tmp_path):
     assert both.returncode == 2 and "--deterministic and --sampled" in both.stderr
     missing = rtmr_cli("analyze", str(tmp_path / "nothing"))
     assert missing.returncode == 2 and "run_dir=" in missing.stderr
+
+
+@pytest.mark.slow
+def test_freeze_records_the_executed_control_stay_while_waiting(loaded):
+    policy, env, params = loaded
+    frozen = policy._replace(method=parse_method("freeze"))
+    s = behaviour.collect(env, params, frozen, EPISODES, False, batch=8).steps
+    waiting = s["wait"] > 0
+    assert waiting.any() and (~waiting).any()
+    assert (s["control"][waiting] == 4).all()  # Stay: the method's override, not the policy's proposal
+    assert len(np.unique(s["control"][~waiting])) > 1
