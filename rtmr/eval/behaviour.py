@@ -11,8 +11,10 @@ field                  meaning
 ``control``            the executed control a^c_t (0-4: Up, Down, Right, Left, Stay; after the method)
 ``request``            the executed plan bit a^p_t (after the method: fixed-N's schedule)
 ``policy_request``     the policy's own plan bit, before any method override: the plan bit of the
-                       sampled joint action (sampled), or of the joint mode (deterministic; what
-                       ``full`` would execute). Differs from ``request`` only for fixed-N
+                       sampled joint action (sampled), or of the mode over the parts the policy
+                       chooses with the plan bit counted as chosen (deterministic; for fixed-N the
+                       joint mode, what ``full`` would execute). Differs from ``request`` only for
+                       fixed-N
 ``p_request``          P(a^p = 1 | s_t) = Σ_c π(c, 1 | s_t), the policy's marginal, from its logits
 ``wait``               w_t (0: nothing in flight)
 ``plan_age``           the wrapper's plan age: steps since the current plan arrived (since reset
@@ -105,9 +107,18 @@ def plan_blocked_fraction(world: GridWorld, agent: jax.Array, waypoints: jax.Arr
     return jnp.where(n > 0, jnp.sum(blocked & remaining) / jnp.maximum(n, 1), jnp.nan)
 
 
-def make_trace(env: Any, policy_apply: Any, deterministic: bool):
+def make_trace(env: Any, loaded: Any, deterministic: bool):
     """The ``trace`` for ``make_rollout``: the step fields of the module docstring (all but the
-    goal's movement, which needs the request history and is added by ``derive``)."""
+    goal's movement, which needs the request history and is added by ``derive``).
+
+    Args:
+        env: the real-time environment (a gridworld inside).
+        loaded: the policy and its method (``rtmr.train.checkpoint.LoadedPolicy``).
+        deterministic: as the rollout's ``make_act``.
+    """
+    from rtmr.train.methods import learned_components
+
+    policy_apply, method = loaded.policy_apply, loaded.method
     world = env.env
     if not isinstance(world, GridWorld):
         raise ConfigError(f"env={env.name!r} is not allowed: analysis needs a gridworld (Warehouse, Evade)")
@@ -126,7 +137,9 @@ def make_trace(env: Any, policy_apply: Any, deterministic: bool):
 
     def trace(keys, states, observations, actions, transition):
         logits = policy_apply.logits(policy_apply.params, observations)
-        own = policy_apply(policy_apply.params, observations, keys, deterministic)
+        # the same draw (same key) or mode as make_act's, but with the plan bit left to the policy
+        control_learned, _ = learned_components(method, states, observations)
+        own = policy_apply(policy_apply.params, observations, keys, deterministic, control_learned, True)
         es = states.env_state
         return {
             "t": states.t,
@@ -171,7 +184,7 @@ def collect(env: Any, params: Any, loaded: Any, episodes: int, deterministic: bo
     if episodes < 1:
         raise ConfigError(f"episodes={episodes} is not allowed: it must be >= 1")
     act = make_act(loaded, deterministic=deterministic)
-    rollout = make_rollout(env, act, _horizon(params), trace=make_trace(env, loaded.policy_apply, deterministic))
+    rollout = make_rollout(env, act, _horizon(params), trace=make_trace(env, loaded, deterministic))
     batch = min(batch, episodes)
     steps, finals = [], []
     for start in range(0, episodes, batch):

@@ -186,11 +186,14 @@ def test_bad_arguments_are_refused_with_their_names(tmp_path):
 
 
 @pytest.mark.slow
-def test_freeze_records_the_executed_control_stay_while_waiting(loaded):
+@pytest.mark.parametrize("deterministic", [False, True])
+def test_freeze_records_the_executed_control_stay_while_waiting(loaded, deterministic):
     policy, env, params = loaded
     frozen = policy._replace(method=parse_method("freeze"))
-    s = behaviour.collect(env, params, frozen, EPISODES, False, batch=8).steps
+    s = behaviour.collect(env, params, frozen, EPISODES, deterministic, batch=8).steps
     waiting = s["wait"] > 0
     assert waiting.any() and (~waiting).any()
     assert (s["control"][waiting] == 4).all()  # Stay: the method's override, not the policy's proposal
     assert len(np.unique(s["control"][~waiting])) > 1
+    # the plan bit is the policy's: while waiting, deterministically, the mode of its plan marginal
+    assert (s["policy_request"] == s["request"]).all()
