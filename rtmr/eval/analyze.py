@@ -121,7 +121,7 @@ def analyze_runs(
     summaries = [behaviour.summarise(r) for r in all_records]
     markdown = behaviour.markdown_table(summaries)
     (out / "summary.md").write_text(markdown)
-    (out / "summary.json").write_text(json.dumps(summaries, indent=1) + "\n")
+    (out / "summary.json").write_text(json.dumps(_nan_to_none(summaries), indent=1, allow_nan=False) + "\n")
     files += [out / "summary.md", out / "summary.json"]
 
     figures.plot_request_probability(all_records, str(out / "request_probability.png"))
@@ -133,3 +133,14 @@ def analyze_runs(
         figures.plot_timelines(r, str(path), n=timelines)
         files.append(path)
     return {"out": out, "summaries": summaries, "markdown": markdown, "records": all_records, "files": files}
+
+
+def _nan_to_none(value: Any) -> Any:
+    """NaN (nothing to average, e.g. no requests) as JSON null, so the file is strict JSON."""
+    if isinstance(value, float) and value != value:
+        return None
+    if isinstance(value, dict):
+        return {k: _nan_to_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_nan_to_none(v) for v in value]
+    return value

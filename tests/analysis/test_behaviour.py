@@ -161,7 +161,8 @@ def test_the_command_writes_records_a_summary_and_readable_figures(run, tmp_path
     result = rtmr_cli("analyze", str(run), str(run), "--episodes", str(EPISODES), "--batch", "8", "--sampled",
                       "--out", str(out), "--timelines", "2")
     assert result.returncode == 0, result.stderr[-3000:]
-    summaries = json.loads((out / "summary.json").read_text())
+    text = (out / "summary.json").read_text()
+    summaries = json.loads(text, parse_constant=lambda c: pytest.fail(f"summary.json holds {c}: not strict JSON"))
     assert len(summaries) == 2 and summaries[0]["deterministic"] is False
     assert all(summaries[0]["counters_agree"].values())
     assert summaries[0]["delay"] == "20" and summaries[0]["preset"] == "smoke" and summaries[0]["episodes"] == EPISODES
