@@ -403,7 +403,7 @@ def summarise(records: Records) -> dict[str, Any]:
 
 def markdown_table(summaries: list[dict[str, Any]]) -> str:
     """One row per analysed run."""
-    head = ["run", "mode", *[title for _, title, _ in SUMMARY_COLUMNS]]
+    head = ["method", "mode", *[title for _, title, _ in SUMMARY_COLUMNS], "run"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summaries:
         mode = "deterministic" if s["deterministic"] else "sampled"
@@ -411,5 +411,6 @@ def markdown_table(summaries: list[dict[str, Any]]) -> str:
         for key, _, fmt in SUMMARY_COLUMNS:
             v = s[key]
             cells.append("–" if v is None or (isinstance(v, float) and np.isnan(v)) else fmt.format(v))
+        cells.append(f"`{s['run']}`")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
