@@ -32,13 +32,15 @@ def main(root: Path) -> None:
                 p = s["p_request"]
                 for name, sel in (("no plan yet", s["has_plan"] == 0), ("with a plan", s["has_plan"] == 1),
                                   ("waiting (w > 0)", s["wait"] > 0), ("not waiting", s["wait"] == 0),
-                                  ("goal in view", s["goal_in_view"] == 1), ("goal not in view", s["goal_in_view"] == 0),
+                                  ("goal in view", s["goal_in_view"] == 1),
+                                  ("goal not in view", s["goal_in_view"] == 0),
                                   ("obstacle < 8 units", s["obstacle_distance"] < 8),
                                   ("obstacle >= 16 units", s["obstacle_distance"] >= 16)):
                     print(f"  mean P(request) | {name}: {p[sel].mean():.4f} ({sel.sum()} steps)")
                 rate = s["request"][s["wait"] > 0].mean()
-                print(f"  request rate while waiting {rate:.4f} per step; a memoryless head at that rate discards "
-                      f"1 - (1 - rate)^20 = {1 - (1 - rate) ** 20:.0%} of its requests at δ = 20 (episodes that go on)")
+                print(f"  request rate while waiting {rate:.4f} per step; a memoryless head at that rate "
+                      f"discards 1 - (1 - rate)^20 = {1 - (1 - rate) ** 20:.0%} of its requests at δ = 20 "
+                      "(in episodes that go on)")
 
 
 if __name__ == "__main__":

@@ -245,10 +245,12 @@ def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], met
     episodes = {
         "episode": np.arange(len(codes)),
         "outcome": np.asarray(OUTCOMES)[codes],
-        **{k: np.asarray(per_episode[k]).astype(np.int64) for k in ("length", "plans_requested", "plans_delivered", "plans_discarded")},
+        **{k: np.asarray(per_episode[k]).astype(np.int64)
+           for k in ("length", "plans_requested", "plans_delivered", "plans_discarded")},
         "return": np.asarray(per_episode["return"], np.float32),
     }
-    episodes["plans_in_flight"] = episodes["plans_requested"] - episodes["plans_delivered"] - episodes["plans_discarded"]
+    episodes["plans_in_flight"] = (episodes["plans_requested"] - episodes["plans_delivered"]
+                                   - episodes["plans_discarded"])
     return Records(meta=meta, steps=steps, episodes=episodes)
 
 
@@ -256,7 +258,9 @@ def check_counters(records: Records) -> dict[str, bool]:
     """Whether the step rows add up to the wrapper's own per-episode counters (and lengths)."""
     steps, ep = records.steps, records.episodes
     n = len(ep["episode"])
-    count = lambda field: np.bincount(steps["episode"], weights=steps[field].astype(np.float64), minlength=n)  # noqa: E731
+    def count(field):
+        return np.bincount(steps["episode"], weights=steps[field].astype(np.float64), minlength=n)
+
     return {
         "plans_requested": bool(np.array_equal(count("request"), ep["plans_requested"])),
         "plans_delivered": bool(np.array_equal(count("deliver"), ep["plans_delivered"])),
@@ -374,7 +378,8 @@ def summarise(records: Records) -> dict[str, Any]:
         still = unmoved[keep]
         stay = s["control"][keep] == STAY
     out = {
-        **{k: records.meta.get(k) for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
+        **{k: records.meta.get(k)
+           for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
         "steps": int(len(req)),
         "requests": float(ep["plans_requested"].mean()),
         "delivered": float(ep["plans_delivered"].mean()),

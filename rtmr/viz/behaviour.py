@@ -65,17 +65,20 @@ def plot_request_probability(records: Sequence[Records], path: str) -> None:
     cmap = plt.get_cmap("tab10")
     max_age = max(int(np.max(r.steps["plan_age"], initial=1)) for r in records)
     panels = (
-        ("plan_age", np.arange(0, min(max_age, 150) + 3, 2), "plan age (steps since the plan arrived; since reset before one)"),
+        ("plan_age", np.arange(0, min(max_age, 150) + 3, 2),
+         "plan age (steps since the plan arrived; since reset before one)"),
         ("goal_moved", np.arange(0, 62, 4), "goal moved since the plan's state (world units; steps with a plan)"),
-        ("plan_blocked", np.array([0, 1e-6, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0 + 1e-6]), "fraction of the remaining plan under obstacles"),
+        ("plan_blocked", np.array([0, 1e-6, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0 + 1e-6]),
+         "fraction of the remaining plan under obstacles"),
         ("obstacle_distance", np.arange(0, 82, 2), "nearest obstacle (centre distance, world units)"),
     )
     for i, r in enumerate(records):
         colour = cmap(i % 10)
         for ax, (field, edges, _) in zip(axes, panels):
             x = r.steps[field].astype(float)
-            for y, style, suffix in ((r.steps["p_request"], "-", "P(request) of the policy"),
-                                     (r.steps["request"].astype(float), "--", "executed request rate (0 on the floor)")):
+            lines = ((r.steps["p_request"], "-", "P(request) of the policy"),
+                     (r.steps["request"].astype(float), "--", "executed request rate (0 on the floor)"))
+            for y, style, suffix in lines:
                 c, m, _ = _binned(x, y, edges)
                 m = np.maximum(m, FLOOR)  # a rate of 0 shows on the log axis's floor
                 if c.size:
@@ -90,7 +93,8 @@ def plot_request_probability(records: Sequence[Records], path: str) -> None:
     axes[0].set_yscale("log")
     axes[0].set_ylim(FLOOR * 0.9, 1.05)
     axes[0].legend(fontsize=7)
-    fig.suptitle(title(records, f"Request probability by plan age, staleness and obstacle distance (bins with ≥ {MIN_BIN} steps)"), fontsize=9)
+    what = f"Request probability by plan age, staleness and obstacle distance (bins with ≥ {MIN_BIN} steps)"
+    fig.suptitle(title(records, what), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)

@@ -81,7 +81,8 @@ def test_blocked_fraction_counts_only_the_remaining_waypoints():
     assert float(f) == pytest.approx(2 / 3)
     f = behaviour.plan_blocked_fraction(world, jnp.array([17, 10]), waypoints, jnp.int32(4), obstacle)
     assert float(f) == pytest.approx(1.0)  # only waypoint 3 remains
-    assert np.isnan(float(behaviour.plan_blocked_fraction(world, jnp.array([12, 11]), waypoints, jnp.int32(0), obstacle)))
+    empty = behaviour.plan_blocked_fraction(world, jnp.array([12, 11]), waypoints, jnp.int32(0), obstacle)
+    assert np.isnan(float(empty))
 
 
 # --- on the smoke run -----------------------------------------------------------------------
