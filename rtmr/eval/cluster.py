@@ -14,7 +14,7 @@ Files, all under one ``OUT`` that every node sees at the same path (``docs/clust
 
 The lock and the log sit beside the run folder, not inside it: ``train_run`` refuses to start a
 new run in a folder that is not empty, and an interrupted run without a checkpoint is moved aside
-whole (``reproduce._train``).
+whole (``runs.train_spec``).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError
-from rtmr.eval.reproduce import TRAINED, RunSpec
+from rtmr.eval.runs import TRAINED, RunSpec
 
 #: A test-only hook: ``OUT``-relative run folder (e.g. ``warehouse/full/seed1``) whose task SIGKILLs
 #: its own worker process once, right after the run's first checkpoint appears.
@@ -296,7 +296,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
     Returns:
         {"status": "done" | "busy", "trained": bool, "seconds", "log", "owner" (for busy)}
     """
-    from rtmr.eval.reproduce import _train
+    from rtmr.eval.runs import train_spec
     from rtmr.eval.runs import evaluate_run, evaluation_path
     from rtmr.jax_cache import use_compilation_cache
 
@@ -319,7 +319,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
                 if not all((s.folder(root) / TRAINED).exists() for s in block.specs):
                     if not (folder / TRAINED).exists():
                         _kill_after_first_checkpoint(folder, root)
-                        _train(block.specs[0], folder, preset, progress=False, num_seeds=len(block.seeds))
+                        train_spec(block.specs[0], folder, preset, progress=False, num_seeds=len(block.seeds))
                         trained = True
                     if len(block.seeds) > 1:
                         split_block(block, root)

@@ -19,31 +19,18 @@ from __future__ import annotations
 
 import json
 import shlex
-import shutil
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError
+from rtmr.eval.runs import ENVS, TRAINED, RunSpec, train_spec
 
-ENVS = {"warehouse": "Warehouse-v0", "evade": "Evade-v0"}
 DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "paper": 2048}
 #: Assumed training speed for the up-front estimate before any run has been measured
 #: (steps per second, one seed, 2-core CPU; see the README's benchmark section).
 ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "paper": 3000.0}
-TRAINED = "trained.json"
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    env: str  # "warehouse" | "evade"
-    method: str
-    seed: int
-
-    def folder(self, out: Path) -> Path:
-        return out / self.env / self.method / f"seed{self.seed}"
 
 
 def parse_envs(text: str) -> list[str]:
@@ -91,28 +78,6 @@ def _hours(seconds: float) -> str:
     if seconds < 5400:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
-
-
-def _train(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1) -> None:
-    """Train (or resume) ``spec``'s run, or with ``num_seeds`` the block of seeds from ``spec.seed``."""
-    from rtmr.io import write_json
-    from rtmr.train import checkpoint as ckpt
-    from rtmr.train.config import RunOptions
-    from rtmr.train.loop import train_run
-    from rtmr.train.presets import preset
-
-    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
-    resume = (folder / "config.json").exists()
-    if resume and not ckpt.list_checkpoints(folder / "checkpoints"):
-        # Interrupted before its first checkpoint: nothing to resume; keep the logs aside.
-        aside = folder.with_name(f"{folder.name}.incomplete-{int(time.time())}")
-        shutil.move(str(folder), aside)
-        print(f"  {folder} had no checkpoint yet; moved it to {aside.name} and started again")
-        resume = False
-    t0 = time.monotonic()
-    train_run(config, RunOptions(out=folder, resume=resume, final_eval=False, progress=progress, tensorboard=False))
-    marker = {"seconds_this_session": time.monotonic() - t0, "preset": preset_name}
-    write_json(folder / TRAINED, marker, indent=None)
 
 
 def deterministic_eval(preset_name: str) -> bool:
@@ -311,7 +276,7 @@ def reproduce(
         label = f"[{i}/{len(pending)}] {spec.env} {spec.method} seed {spec.seed}"
         if spec in steps:
             print(f"{label}: training ({steps[spec]:,} steps) in {folder}", flush=True)
-            _train(spec, folder, preset, progress)
+            train_spec(spec, folder, preset, progress)
             trained_steps += steps[spec]
             elapsed = time.monotonic() - started
             left = total - trained_steps

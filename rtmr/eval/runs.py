@@ -1,4 +1,5 @@
-"""Evaluating trained run folders: one JSON per (run, δ, episodes), with per-episode logs.
+"""A reproduction's runs: training one (``RunSpec``, ``train_spec``) and evaluating trained run
+folders, one JSON per (run, δ, episodes), with per-episode logs.
 
 A run folder (``rtmr train --out DIR``) holds the config and checkpoints; ``evaluate_run`` loads
 its newest checkpoint, applies the run's method (freeze, avoid, fixed-N: the fixed part of the
@@ -8,13 +9,54 @@ action is part of the policy being evaluated) and runs the evaluation protocol o
 
 from __future__ import annotations
 
-import platform
 import os
+import platform
+import shutil
+import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from rtmr.core import delays as delays_lib
 from rtmr.core.validation import ConfigError
+
+ENVS = {"warehouse": "Warehouse-v0", "evade": "Evade-v0"}
+#: Written into a reproduction's run folder when its training is complete.
+TRAINED = "trained.json"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a reproduction: ``OUT/<env>/<method>/seed<k>/``."""
+
+    env: str  # "warehouse" | "evade"
+    method: str
+    seed: int
+
+    def folder(self, out: Path) -> Path:
+        return out / self.env / self.method / f"seed{self.seed}"
+
+
+def train_spec(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1) -> None:
+    """Train (or resume) ``spec``'s run, or with ``num_seeds`` the block of seeds from ``spec.seed``."""
+    from rtmr.io import write_json
+    from rtmr.train import checkpoint as ckpt
+    from rtmr.train.config import RunOptions
+    from rtmr.train.loop import train_run
+    from rtmr.train.presets import preset
+
+    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
+    resume = (folder / "config.json").exists()
+    if resume and not ckpt.list_checkpoints(folder / "checkpoints"):
+        # Interrupted before its first checkpoint: nothing to resume; keep the logs aside.
+        aside = folder.with_name(f"{folder.name}.incomplete-{int(time.time())}")
+        shutil.move(str(folder), aside)
+        print(f"  {folder} had no checkpoint yet; moved it to {aside.name} and started again")
+        resume = False
+    t0 = time.monotonic()
+    train_run(config, RunOptions(out=folder, resume=resume, final_eval=False, progress=progress, tensorboard=False))
+    marker = {"seconds_this_session": time.monotonic() - t0, "preset": preset_name}
+    write_json(folder / TRAINED, marker, indent=None)
 
 
 def parse_delay(text: str | int) -> delays_lib.DelayDistribution:

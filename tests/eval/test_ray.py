@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 from rtmr.eval.cluster import EXTRA, KILL_HOOK, Block, plan_blocks, side_file
-from rtmr.eval.reproduce import RunSpec
+from rtmr.eval.runs import RunSpec
 
 KILLED = "warehouse/full/seed1"
 SMOKE_STEPS = 768  # three stages of 256 steps
@@ -126,7 +126,7 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     # The retry resumed from the checkpoint: it did not train from zero (which would give the same
     # numbers too: training is deterministic).
     second = log.split("\n--- ")[1]  # the second attempt
-    resumed = re.search(rf"resuming\s+{re.escape(str(killed))}\s+from\s+\S+\s+at ([\d,]+) steps", second)
+    resumed = re.search(rf"resuming\s+{re.escape(str(killed))}\s+from\s+\S+\s+at\s+([\d,]+)\s+steps", second)
     assert resumed and int(resumed.group(1).replace(",", "")) >= kill["env_steps"], second[:2000]
     assert "stage 1/3" not in second
     # Two workers: besides the killed one, the tasks ran in at least two worker processes.

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from rtmr.eval.reproduce import RunSpec, parse_envs, parse_methods
+from rtmr.eval.reproduce import parse_envs, parse_methods
+from rtmr.eval.runs import RunSpec
 from rtmr.eval.runs import evaluation_path, parse_delay
 from rtmr.core.validation import ConfigError
 
