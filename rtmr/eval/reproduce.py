@@ -24,10 +24,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from rtmr.core.validation import ConfigError
+from rtmr.core.validation import ConfigError, check_int
 from rtmr.eval.runs import ENVS, TRAINED, RunSpec, train_spec
 
 DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "paper": 2048}
+#: Seeds per method when ``--seeds`` is not given (the paper: 20).
+DEFAULT_SEEDS = {"smoke": 2, "quick": 3, "paper": 20}
 #: Assumed training speed for the up-front estimate before any run has been measured
 #: (steps per second, one seed, 2-core CPU; see the README's benchmark section).
 ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "paper": 3000.0}
@@ -174,7 +176,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
 def reproduce(
     env: str = "both",
     preset: str = "quick",
-    seeds: int = 3,
+    seeds: int | None = None,
     methods: str = "all",
     out: str = "results/quick",
     episodes: int | None = None,
@@ -195,7 +197,8 @@ def reproduce(
         env: warehouse, evade, or both.
         preset: smoke (seconds per run), quick (minutes per run on a 2-core CPU) or paper (Table 3
             and the 5×10^7-step curriculum: hours per run on a CPU).
-        seeds: how many seeds per method (seeds first_seed .. first_seed + seeds - 1).
+        seeds: how many seeds per method (seeds first_seed .. first_seed + seeds - 1); default the
+            preset's: smoke 2, quick 3, paper 20 (the paper's).
         methods: "all" (the paper's seven) or a comma-separated list, e.g. full,freeze,fixed-20.
         out: output folder; what is already in it is reused.
         episodes: evaluation episodes per seed (default: smoke 16, quick 512, paper 2048).
@@ -219,8 +222,7 @@ def reproduce(
 
     if preset not in PRESETS:
         raise ConfigError(f"preset={preset!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
-    if not (isinstance(seeds, int) and seeds >= 1):
-        raise ConfigError(f"seeds={seeds!r} is not allowed: seeds must be an integer >= 1")
+    seeds = DEFAULT_SEEDS[preset] if seeds is None else check_int("seeds", seeds, 1)
     parse_delay(delay)
     cluster = ray_options(ray, cpus_per_run, gpus_per_run, seeds_per_run, max_retries)
     env_names = parse_envs(env)
