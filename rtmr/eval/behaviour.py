@@ -51,7 +51,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rtmr.core.interface import STAY, ConfigError
+from rtmr.core.interface import STAY
+from rtmr.core.validation import ConfigError
 from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.observation import GOAL
 

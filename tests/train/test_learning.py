@@ -47,6 +47,6 @@ def test_ppo_beats_a_random_policy_in_an_open_room(tmp_path):
     # Random walking reaches the goal (7 moves away) in a minority of episodes; PPO nearly always,
     # and close to the shortest path.
     assert random_success < 0.5
-    assert learned["success"] >= random_success + 0.4, (learned, random_success)
-    assert learned["length"] < 0.6 * random_length, (learned, random_length)
-    assert np.isfinite(learned["return"])
+    assert learned["success_rate"] >= random_success + 0.4, (learned, random_success)
+    assert learned["mean_length"] < 0.6 * random_length, (learned, random_length)
+    assert np.isfinite(learned["mean_return"])
