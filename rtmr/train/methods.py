@@ -14,6 +14,8 @@ method              overridden
 ``fixed-N``         the plan bit, always: a request on the episode's first step and N steps after
                     each plan arrives ("Fixed Frequency (N)")
 ``fixed-literal-N`` the plan bit, always: a request whenever t % N == 0
+``fixed-clock-N``   the plan bit, always: a request whenever t % N == 0 and no computation is in
+                    progress (w = 0)
 ==================  =========================================================================
 
 Why fixed-N counts from the plan's arrival (and the literal reading): ``docs/training.md``.
@@ -44,9 +46,9 @@ from flax import struct
 from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP
 from rtmr.core.validation import ConfigError
 
-KINDS = ("full", "freeze", "avoid", "fixed", "fixed-literal")
+KINDS = ("full", "freeze", "avoid", "fixed", "fixed-literal", "fixed-clock")
 #: The forms ``parse_method`` accepts, for error messages and the command line.
-FORMS = ("full", "freeze", "avoid", "fixed-N", "fixed-literal-N")
+FORMS = ("full", "freeze", "avoid", "fixed-N", "fixed-literal-N", "fixed-clock-N")
 #: The paper's fixed-frequency intervals.
 PAPER_INTERVALS = (10, 20, 40, 80)
 
@@ -75,7 +77,8 @@ class Method:
         """The paper's name for the method (Tables 1 and 2): "Freeze While Planning", ..."""
         if self.kind in _LABELS:
             return _LABELS[self.kind]
-        return f"Fixed Frequency ({self.interval}" + (", literal)" if self.kind == "fixed-literal" else ")")
+        suffix = {"fixed-literal": ", literal", "fixed-clock": ", clock"}.get(self.kind, "")
+        return f"Fixed Frequency ({self.interval}{suffix})"
 
     def code(self) -> "MethodCode":
         """The traced form: the kind's index in ``KINDS`` and N (0 for the unscheduled kinds)."""
@@ -104,7 +107,7 @@ def parse_method(text: str | Method) -> Method:
     name = str(text).strip().lower()
     if name in ("full", "freeze", "avoid"):
         return Method(name)
-    match = re.fullmatch(r"(fixed|fixed-literal)-(\d+)", name)
+    match = re.fullmatch(r"(fixed|fixed-literal|fixed-clock)-(\d+)", name)
     if match and int(match.group(2)) >= 1:
         return Method(match.group(1), int(match.group(2)))
     raise ConfigError(
@@ -168,13 +171,17 @@ def scheduled_request(method: Method | MethodCode | str, state: Any) -> jax.Arra
     literal = state.t % n == 0
     # First step of the episode, then N steps after each arrival (plan_age counts from delivery).
     after_arrival = (state.wait == 0) & ((state.t == 0) | (state.plan_age >= n))
-    return jnp.where(code.kind == KINDS.index("fixed-literal"), literal, after_arrival)
+    # On the clock, but never restarting a computation in progress (the paper's plan counts fit it).
+    clock = literal & (state.wait == 0)
+    return jnp.where(code.kind == KINDS.index("fixed-literal"), literal,
+                     jnp.where(code.kind == KINDS.index("fixed-clock"), clock, after_arrival))
 
 
 def _overrides(code: MethodCode) -> tuple[jax.Array, jax.Array]:
     """(overrides the control while waiting, overrides the plan bit), [] bool each."""
     control = (code.kind == KINDS.index("freeze")) | (code.kind == KINDS.index("avoid"))
-    plan = (code.kind == KINDS.index("fixed")) | (code.kind == KINDS.index("fixed-literal"))
+    plan = (code.kind == KINDS.index("fixed")) | (code.kind == KINDS.index("fixed-literal")) | (
+        code.kind == KINDS.index("fixed-clock"))
     return control, plan
 
 

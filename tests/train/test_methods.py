@@ -35,7 +35,7 @@ def test_parse_accepts_the_paper_methods_and_names_what_is_allowed():
     assert parse_method("Fixed-Literal-10") == Method("fixed-literal", 10)
     assert str(parse_method("fixed-literal-10")) == "fixed-literal-10"
     for bad in ("fixed", "fixed-0", "freeze-3", "plan", "fixed-x"):
-        with pytest.raises(ConfigError, match="full, freeze, avoid, fixed-N, fixed-literal-N"):
+        with pytest.raises(ConfigError, match="full, freeze, avoid, fixed-N, fixed-literal-N, fixed-clock-N"):
             parse_method(bad)
 
 
@@ -127,6 +127,15 @@ def _episode_counts(method: str, delay: int, steps: int = 100):
 def test_literal_variant_never_receives_a_plan_when_n_is_below_delta():
     counts = _episode_counts("fixed-literal-10", delay=20)
     assert counts["plans_requested"] == 10 and counts["plans_delivered"] == 0
+
+
+@pytest.mark.parametrize("n, requests", [(10, [0, 30, 60, 90]), (20, [0, 40, 80]), (40, [0, 40, 80]), (80, [0, 80])])
+def test_the_clock_reading_requests_on_multiples_of_n_when_no_plan_is_in_progress(n, requests):
+    # At δ = 20 the periods are 30, 40, 40 and 80 steps: Fixed (20) and (40) plan equally often.
+    assert parse_method(f"fixed-clock-{n}").label == f"Fixed Frequency ({n}, clock)"
+    counts = _episode_counts(f"fixed-clock-{n}", delay=20, steps=100)
+    delivered = sum(1 for t in requests if t + 21 <= 100)
+    assert counts == {"plans_requested": len(requests), "plans_delivered": delivered, "plans_discarded": 0}
 
 
 def test_fixed_variant_receives_one_plan_per_n_plus_delta_steps():
