@@ -199,7 +199,7 @@ def reproduce(
             and the 5×10^7-step curriculum: hours per run on a CPU).
         seeds: how many seeds per method (seeds first_seed .. first_seed + seeds - 1); default the
             preset's: smoke 2, quick 3, paper 20 (the paper's).
-        methods: "all" (the paper's seven) or a comma-separated list, e.g. full,freeze,fixed-20.
+        methods: "all" (the paper's seven) or a comma-separated list, e.g. full,freeze,fixed-clock-20.
         out: output folder; what is already in it is reused.
         episodes: evaluation episodes per seed (default: smoke 16, quick 512, paper 2048).
         delay: δ at evaluation: an integer (the paper: 20), uniform:LOW:HIGH or categorical:D=W,...

@@ -12,13 +12,14 @@ method              overridden
                     in view (image channel 0), along the axis of the larger offset; Stay when no
                     obstacle is in view ("Avoid Obstacles While Waiting")
 ``fixed-N``         the plan bit, always: a request on the episode's first step and N steps after
-                    each plan arrives ("Fixed Frequency (N)")
+                    each plan arrives ("Fixed Frequency (N, after arrival)")
 ``fixed-literal-N`` the plan bit, always: a request whenever t % N == 0
 ``fixed-clock-N``   the plan bit, always: a request whenever t % N == 0 and no computation is in
-                    progress (w = 0)
+                    progress (w = 0); the paper's "Fixed Frequency (N)" in the tables
 ==================  =========================================================================
 
-Why fixed-N counts from the plan's arrival (and the literal reading): ``docs/training.md``.
+The three readings of "a fixed replanning frequency", and why the tables use the clock one:
+``docs/training.md``.
 
 Training uses the same functions as evaluation: ``apply_method`` for the action that is executed
 and ``learned_components`` for which parts of it the policy chose (PPO's log-probabilities count
@@ -77,7 +78,7 @@ class Method:
         """The paper's name for the method (Tables 1 and 2): "Freeze While Planning", ..."""
         if self.kind in _LABELS:
             return _LABELS[self.kind]
-        suffix = {"fixed-literal": ", literal", "fixed-clock": ", clock"}.get(self.kind, "")
+        suffix = {"fixed-literal": ", literal", "fixed": ", after arrival"}.get(self.kind, "")
         return f"Fixed Frequency ({self.interval}{suffix})"
 
     def code(self) -> "MethodCode":
@@ -117,8 +118,10 @@ def parse_method(text: str | Method) -> Method:
 
 
 def paper_methods() -> tuple[str, ...]:
-    """The methods of the paper's Tables 1 and 2, in their order."""
-    return ("freeze", "avoid", *(f"fixed-{n}" for n in PAPER_INTERVALS), "full")
+    """The methods of the paper's Tables 1 and 2, in their order. Fixed Frequency (N) is the clock
+    reading ``fixed-clock-N``: its plan counts fit the paper's, the after-arrival reading's do not
+    (``docs/results/fixed-readings/``)."""
+    return ("freeze", "avoid", *(f"fixed-clock-{n}" for n in PAPER_INTERVALS), "full")
 
 
 _LABELS = {"freeze": "Freeze While Planning", "avoid": "Avoid Obstacles While Waiting", "full": "Full Method"}

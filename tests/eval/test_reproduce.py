@@ -12,7 +12,7 @@ from rtmr.eval.runs import RunSpec
 from rtmr.eval.runs import evaluation_path, parse_delay
 from rtmr.core.validation import ConfigError
 
-ALL = ["freeze", "avoid", "fixed-10", "fixed-20", "fixed-40", "fixed-80", "full"]
+ALL = ["freeze", "avoid", "fixed-clock-10", "fixed-clock-20", "fixed-clock-40", "fixed-clock-80", "full"]
 
 
 def rtmr_cli(*args, timeout=1500):

@@ -132,7 +132,7 @@ def test_literal_variant_never_receives_a_plan_when_n_is_below_delta():
 @pytest.mark.parametrize("n, requests", [(10, [0, 30, 60, 90]), (20, [0, 40, 80]), (40, [0, 40, 80]), (80, [0, 80])])
 def test_the_clock_reading_requests_on_multiples_of_n_when_no_plan_is_in_progress(n, requests):
     # At δ = 20 the periods are 30, 40, 40 and 80 steps: Fixed (20) and (40) plan equally often.
-    assert parse_method(f"fixed-clock-{n}").label == f"Fixed Frequency ({n}, clock)"
+    assert parse_method(f"fixed-clock-{n}").label == f"Fixed Frequency ({n})"  # the paper's rows
     counts = _episode_counts(f"fixed-clock-{n}", delay=20, steps=100)
     delivered = sum(1 for t in requests if t + 21 <= 100)
     assert counts == {"plans_requested": len(requests), "plans_delivered": delivered, "plans_discarded": 0}
