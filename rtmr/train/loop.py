@@ -1,6 +1,7 @@
 """The host-side training driver: stages, evaluations, records, checkpoints, resumption.
 
-``train_run(config, options)`` runs a whole curriculum. Everything that computes is jitted once in
+``train_run(config, options)`` runs a whole curriculum as one short loop (iterate, evaluate, maybe
+save) over a ``Run``, which keeps the host-side bookkeeping. Everything that computes is jitted once in
 ``Trainer`` (vmapped over seeds) and reused for every stage: the stage's δ goes in as traced params
 (``params.replace(delay=rtmr.core.delays.fixed(d))``), so changing stage never recompiles
 (``Trainer.trace_counts`` counts traces; the tests check it).
@@ -129,6 +130,128 @@ def _mean(rows: list[dict[str, float]]) -> dict[str, float]:
 # --- the run -----------------------------------------------------------------------------------
 
 
+class Run:
+    """The host-side bookkeeping of one run: position, records, progress, checkpoints (the jitted
+    work is the ``Trainer``'s). ``train_run`` drives it."""
+
+    def __init__(self, config: TrainConfig, options: RunOptions):
+        from rtmr.train.progress import Progress
+
+        if options.out is None:
+            raise ConfigError("out=None is not allowed: out must be the run folder's path")
+        self.config, self.options = config, options
+        self.folder = RunFolder(options.out)
+        resume = self.folder.open(config, options.resume)  # refuses before anything is written
+        self.trainer = Trainer(config)
+        self.schedule = config.schedule
+        self.spi = config.steps_per_iteration
+        self.total_steps = sum(s.iterations for s in self.schedule) * self.spi
+        if resume is None:
+            self.state = self.trainer.init()
+            self.position = (0, 0)  # (stage, iterations done in it)
+            self.train_seconds = 0.0
+            self.folder.write_config(config)
+        else:
+            self.state = ckpt.restore(self.trainer.state_shapes(), resume)
+            meta = resume["meta"]
+            self.position = (int(meta["stage"]), int(meta["stage_iteration"]))
+            self.train_seconds = float(meta.get("train_seconds", 0.0))
+        done = self.steps(self.schedule[self.position[0]], self.position[1])
+        self.records = self.folder.records(config.seeds, options.tensorboard, resume_step=done if resume else None)
+        self.progress = Progress(self.total_steps, done, options.progress)
+        if self.records.tb_missing:
+            self.progress.log("tensorboardX is not installed: no TensorBoard event files (pip install tensorboardX)")
+        if resume is not None:
+            self.progress.log(f"resuming {self.folder.path} from {resume['path']} at {done:,} steps")
+        self.last_save = time.monotonic()
+        self.latest: list[dict[str, float]] = []
+        self.compiling = True  # the first iteration's time includes compilation
+
+    def remaining(self) -> list[tuple[StageSchedule, int]]:
+        """(stage, first iteration to run in it) from the current position on."""
+        index, k0 = self.position
+        if k0 >= self.schedule[index].iterations:  # resumed at a stage end
+            index, k0 = index + 1, 0
+        return [(stage, k0 if stage.index == index else 0) for stage in self.schedule[index:]]
+
+    def steps(self, stage: StageSchedule, k: int) -> int:
+        """Environment steps trained once ``k`` iterations of ``stage`` are done."""
+        return (sum(s.iterations for s in self.schedule[: stage.index]) + k) * self.spi
+
+    def label(self, stage: StageSchedule) -> str:
+        return f"stage {stage.index + 1}/{len(self.schedule)} δ={stage.delay}"
+
+    def write(self, kind: str, stage: StageSchedule, k: int, rows: list[dict[str, Any]]) -> None:
+        """One record per seed."""
+        for seed, row in zip(self.config.seeds, rows):
+            self.records.write({"kind": kind, "step": self.steps(stage, k), "stage": stage.index,
+                                "delay": stage.delay, "seed": seed, **row})
+
+    def start_stage(self, stage: StageSchedule) -> None:
+        if stage.index > 0:  # stage 0 starts from init, already at its δ
+            self.state = self.trainer.start_stage(self.state, stage.delay)
+        self.progress.log(f"{self.label(stage)}: {stage.iterations} iterations = {stage.iterations * self.spi:,} "
+                          f"steps (from {self.steps(stage, 0):,})")
+        self.write("stage", stage, 0, [{"event": "start"}] * self.config.num_seeds)
+        if stage.initial_eval:
+            self.evaluate(stage, 0)
+
+    def iterate(self, stage: StageSchedule, k: int) -> None:
+        """Iteration ``k`` of ``stage``: train, record, show."""
+        t0 = time.monotonic()
+        self.state, metrics = self.trainer.iteration(self.state, stage.delay)
+        rows = _per_seed(metrics)
+        elapsed = time.monotonic() - t0
+        self.train_seconds += elapsed
+        sps = self.spi * self.config.num_seeds / elapsed
+        self.write("train", stage, k + 1, [{"time": self.train_seconds, "sps": sps, **row} for row in rows])
+        self.latest = rows
+        self.progress.update(self.steps(stage, k + 1), self.label(stage), _mean(rows), None if self.compiling else sps)
+        self.compiling = False
+
+    def evaluate(self, stage: StageSchedule, k: int) -> None:
+        """The in-training evaluation after ``k`` iterations of ``stage``, at the stage's δ."""
+        tag = stage.index * 100_000 + k
+        result = self.trainer.evaluate(self.state.params, stage.delay, tag, self.config.eval.num_eval_envs)
+        rows = [{f"eval/{m}": float(v[i]) for m, v in result.items()} for i in range(self.config.num_seeds)]
+        self.write("eval", stage, k, rows)
+        mean = _mean(rows)
+        self.progress.log(
+            f"eval @ {self.steps(stage, k):,} steps (δ={stage.delay}): "
+            + ", ".join(f"{m.split('/')[1]} {v:.3f}" for m, v in mean.items() if m.split("/")[1] in _SHOWN)
+        )
+
+    def save(self, stage: StageSchedule, k: int, stage_end: int | None) -> Path:
+        meta = {
+            "stage": stage.index,
+            "stage_iteration": k,
+            "env_steps": self.steps(stage, k),
+            "iteration": int(sum(s.iterations for s in self.schedule[: stage.index]) + k),
+            "train_seconds": self.train_seconds,
+            "config": to_json(self.config),
+            "num_actions": self.trainer.env.num_actions,
+            "method": self.config.method,
+        }
+        path = self.folder.save(self.state, meta, self.config, stage_end, self.options.keep_checkpoints)
+        self.last_save = time.monotonic()
+        return path
+
+    def end_stage(self, stage: StageSchedule) -> None:
+        path = self.save(stage, stage.iterations, stage.index)
+        self.write("stage", stage, stage.iterations, [{"event": "end"}] * self.config.num_seeds)
+        self.progress.log(f"{self.label(stage)} done at {self.steps(stage, stage.iterations):,} steps; "
+                          f"checkpoint {path.name}")
+
+    def save_if_due(self, stage: StageSchedule, k: int) -> None:
+        every = self.options.checkpoint_every_s
+        if every == 0 or time.monotonic() - self.last_save >= every:
+            self.save(stage, k, None)
+
+    def close(self) -> None:
+        self.progress.close()
+        self.records.close()
+
+
 def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[str, Any]:
     """Train ``config`` into ``options.out``; returns the final evaluation (or the last metrics).
 
@@ -136,122 +259,24 @@ def train_run(config: TrainConfig, options: RunOptions = RunOptions()) -> dict[s
         ConfigError: a bad setting, a run folder that holds another run, or a refused resumption
             (different config, corrupt or missing checkpoint); nothing is written then.
     """
-    from rtmr.train.progress import Progress
-
-    if options.out is None:
-        raise ConfigError("out=None is not allowed: out must be the run folder's path")
-    out = Path(options.out)
-    folder = RunFolder(out)
-    resume = folder.open(config, options.resume)
-    trainer = Trainer(config)
-    plans = config.schedule
-    spi = config.steps_per_iteration
-    total_steps = sum(p.iterations for p in plans) * spi
-
-    if resume is None:
-        state = trainer.init()
-        position = (0, 0)  # (stage, iterations done in it)
-        train_seconds = 0.0
-        folder.write_config(config)
-    else:
-        state = ckpt.restore(trainer.state_shapes(), resume)
-        meta = resume["meta"]
-        position = (int(meta["stage"]), int(meta["stage_iteration"]))
-        train_seconds = float(meta.get("train_seconds", 0.0))
-    done_steps = (sum(p.iterations for p in plans[: position[0]]) + position[1]) * spi
-    records = folder.records(config.seeds, options.tensorboard, resume_step=done_steps if resume else None)
-    progress = Progress(total_steps, done_steps, options.progress)
-    if records.tb_missing:
-        progress.log("tensorboardX is not installed: no TensorBoard event files (pip install tensorboardX)")
-    if resume is not None:
-        progress.log(f"resuming {out} from {resume['path']} at {done_steps:,} steps")
-    seeds = config.seeds
-    last_save = time.monotonic()
-    latest: list[dict[str, float]] = []
-    compiling = True  # the first iteration's time includes compilation
-
-    def base(stage: StageSchedule, steps: int, seed: int) -> dict[str, Any]:
-        return {"step": steps, "stage": stage.index, "delay": stage.delay, "seed": seed}
-
-    def save(stage: StageSchedule, k: int, stage_end: int | None) -> Path:
-        meta = {
-            "stage": stage.index,
-            "stage_iteration": k,
-            "env_steps": steps_now(stage, k),
-            "iteration": int(sum(p.iterations for p in plans[: stage.index]) + k),
-            "train_seconds": train_seconds,
-            "config": to_json(config),
-            "num_actions": trainer.env.num_actions,
-            "method": config.method,
-        }
-        return folder.save(state, meta, config, stage_end, options.keep_checkpoints)
-
-    def steps_now(stage: StageSchedule, k: int) -> int:
-        return (sum(p.iterations for p in plans[: stage.index]) + k) * spi
-
-    def run_eval(stage: StageSchedule, k: int) -> None:
-        steps = steps_now(stage, k)
-        tag = stage.index * 100_000 + k
-        result = trainer.evaluate(state.params, stage.delay, tag, config.eval.num_eval_envs)
-        rows = [{f"eval/{m}": float(v[i]) for m, v in result.items()} for i in range(config.num_seeds)]
-        for seed, row in zip(seeds, rows):
-            records.write({"kind": "eval", **base(stage, steps, seed), **row})
-        mean = _mean(rows)
-        progress.log(
-            f"eval @ {steps:,} steps (δ={stage.delay}): "
-            + ", ".join(f"{k.split('/')[1]} {v:.3f}" for k, v in mean.items() if k.split("/")[1] in _SHOWN)
-        )
-
+    run = Run(config, options)
     try:
-        stage_index, k0 = position
-        if k0 >= plans[stage_index].iterations:  # resumed at a stage end
-            stage_index, k0 = stage_index + 1, 0
-        for stage in plans[stage_index:]:
-            label = f"stage {stage.index + 1}/{len(plans)} δ={stage.delay}"
+        for stage, k0 in run.remaining():
             if k0 == 0:
-                if stage.index > 0:  # stage 0 starts from init, already at its δ
-                    state = trainer.start_stage(state, stage.delay)
-                steps = steps_now(stage, 0)
-                progress.log(
-                    f"{label}: {stage.iterations} iterations = {stage.iterations * spi:,} steps "
-                    f"(from {steps:,})"
-                )
-                for seed in seeds:
-                    records.write({"kind": "stage", **base(stage, steps, seed), "event": "start"})
-                if stage.initial_eval:
-                    run_eval(stage, 0)
+                run.start_stage(stage)
             for k in range(k0, stage.iterations):
-                t0 = time.monotonic()
-                state, metrics = trainer.iteration(state, stage.delay)
-                rows = _per_seed(metrics)
-                elapsed = time.monotonic() - t0
-                train_seconds += elapsed
-                steps = steps_now(stage, k + 1)
-                sps = spi * config.num_seeds / elapsed
-                for seed, row in zip(seeds, rows):
-                    records.write({"kind": "train", **base(stage, steps, seed), "time": train_seconds, "sps": sps, **row})
-                latest = rows
-                progress.update(steps, label, _mean(rows), None if compiling else sps)
-                compiling = False
+                run.iterate(stage, k)
                 if (k + 1) % stage.iterations_per_period == 0:
-                    run_eval(stage, k + 1)
+                    run.evaluate(stage, k + 1)
                 if k + 1 == stage.iterations:
-                    path = save(stage, k + 1, stage.index)
-                    for seed in seeds:
-                        records.write({"kind": "stage", **base(stage, steps, seed), "event": "end"})
-                    progress.log(f"{label} done at {steps:,} steps; checkpoint {path.name}")
-                    last_save = time.monotonic()
-                elif options.checkpoint_every_s == 0 or time.monotonic() - last_save >= options.checkpoint_every_s:
-                    save(stage, k + 1, None)
-                    last_save = time.monotonic()
-            k0 = 0
-        result: dict[str, Any] = {"train": _mean(latest) if latest else {}}
-        if options.final_eval:
-            result = final_evaluation(trainer, state, config, folder, records, progress, total_steps)
-        return result
+                    run.end_stage(stage)
+                else:
+                    run.save_if_due(stage, k + 1)
+        if not options.final_eval:
+            return {"train": _mean(run.latest) if run.latest else {}}
+        return final_evaluation(run.trainer, run.state, config, run.folder, run.records, run.progress, run.total_steps)
     finally:
-        progress.close()
-        records.close()
+        run.close()
 
 
 _SHOWN = ("success_rate", "collision_rate", "timeout_rate", "mean_length", "plans_per_episode", "mean_return")
