@@ -148,3 +148,36 @@ def test_plan_is_drawn_as_a_continuous_line():
     # the same image as the core's polyline through the waypoints
     ref = raster.polyline(plan.waypoints, plan.count, jnp.asarray(origin, jnp.float32), 2.0, N, 2)
     np.testing.assert_array_equal(line, np.asarray(ref) > 0)
+
+
+def test_plan_ahead_keeps_the_path_from_the_waypoint_nearest_the_agent():
+    from rtmr.core.planner import Plan
+    from rtmr.envs.gridworld.env import plan_ahead
+
+    points = jnp.array([[0, 0], [2, 0], [4, 0], [6, 0], [8, 0], [0, 0]], jnp.float32)  # last row: padding
+    plan = Plan(waypoints=points, count=jnp.int32(5), partial=jnp.bool_(False))
+    ahead = plan_ahead(plan, jnp.array([4, 1], jnp.int32))
+    assert int(ahead.count) == 3
+    np.testing.assert_array_equal(np.asarray(ahead.waypoints[:3]), [[4, 0], [6, 0], [8, 0]])
+    empty = plan_ahead(plan.replace(count=jnp.int32(0)), jnp.array([4, 1], jnp.int32))
+    assert int(empty.count) == 0
+
+
+@pytest.mark.parametrize("cls", [Warehouse, Evade])
+def test_the_ahead_plan_view_draws_only_the_path_still_to_go(cls):
+    line_env, ahead_env = cls(), cls(plan_view="ahead")
+    params = line_env.default_params()
+    state = line_env.init(jax.random.key(3), params)
+    plan = line_env.plan(state, params)
+    assert int(plan.count) > 12
+    # Stand on the plan's 8th waypoint: the line shows the 7 behind too, the ahead view does not.
+    moved = state.replace(agent=plan.waypoints[7].astype(jnp.int32))
+    line = np.asarray(line_env.draw(moved, plan, params))[..., PLAN] > 0
+    ahead = np.asarray(ahead_env.draw(moved, plan, params))[..., PLAN] > 0
+    assert ahead.sum() > 0 and np.all(line[ahead])  # a part of the same line ...
+    assert line.sum() - ahead.sum() == 7  # ... less the waypoints behind the agent
+    # At the plan's start both views are the same picture.
+    np.testing.assert_array_equal(np.asarray(line_env.draw(state, plan, params)),
+                                  np.asarray(ahead_env.draw(state, plan, params)))
+    with pytest.raises(rtmr.core.validation.ConfigError, match="plan_view"):
+        cls(plan_view="dotted")

@@ -88,16 +88,17 @@ class Evade(GridWorld):
         plan_capacity: int = 256,
         plan_resolution: int = 2,
         start_candidates: int = 64,
+        plan_view: str = "line",
     ):
         """
         Args:
             layout: walls as text rows, one character per 2 × 2-unit cell, ``'#'`` a wall; None is
                 the paper's 160 × 160 open area with boundary walls.
             num_obstacles: K blobs.
-            view_size, plan_capacity, plan_resolution, start_candidates: see ``GridWorld``.
+            view_size, plan_capacity, plan_resolution, start_candidates, plan_view: see ``GridWorld``.
         """
         walls = geometry.parse_layout(open_layout() if layout is None else layout)
-        super().__init__(walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates)
+        super().__init__(walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates, plan_view)
         blob_free = geometry.footprint_free(geometry.unit_walls(walls), geometry.disk_footprint(BLOB_RADIUS))
         cells = geometry.positions(blob_free)
         require(len(cells) >= 1 or num_obstacles == 0, "layout", layout, f"room for a blob of radius {BLOB_RADIUS}")

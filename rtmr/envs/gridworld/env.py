@@ -44,6 +44,22 @@ from rtmr.envs.gridworld.lattice import Lattice
 from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState
 
 
+#: How the plan channel draws the plan (``GridWorld(plan_view=...)``).
+PLAN_VIEWS = ("line", "ahead")
+
+
+def plan_ahead(plan: Plan, agent: jax.Array) -> Plan:
+    """``plan`` from its waypoint nearest ``agent`` on (ties: the later one), the waypoints behind
+    dropped; an empty plan stays empty."""
+    valid = jnp.arange(plan.waypoints.shape[0]) < plan.count
+    d2 = jnp.sum((plan.waypoints - agent.astype(jnp.float32)) ** 2, axis=-1)
+    # The last minimum: on a path that comes back near itself, the later point leads on.
+    key = jnp.where(valid, d2, jnp.inf)
+    start = plan.waypoints.shape[0] - 1 - jnp.argmin(key[::-1])
+    start = jnp.where(plan.count > 0, start, 0)
+    return plan.replace(waypoints=jnp.roll(plan.waypoints, -start, axis=0), count=plan.count - start)
+
+
 class GridWorld(PlanningEnvironment):
     """Base class of the two gridworlds; subclasses add their layout and their obstacles.
 
@@ -70,6 +86,7 @@ class GridWorld(PlanningEnvironment):
         plan_capacity: int,
         plan_resolution: int,
         start_candidates: int,
+        plan_view: str = "line",
     ):
         """
         Args:
@@ -79,6 +96,10 @@ class GridWorld(PlanningEnvironment):
             plan_capacity: most waypoints a plan holds (static).
             plan_resolution: planner lattice spacing in units, 2 or 4 (static).
             start_candidates: candidates drawn per start position at reset (static).
+            plan_view: how the plan channel draws p (static): ``"line"``, the whole path, as the
+                paper's "renders the plan by interpolating the waypoints"; ``"ahead"``, only the
+                part from the waypoint nearest the agent to the end, so the line's direction shows
+                (``docs/environments.md``).
         """
         validation.check_int("num_obstacles", num_obstacles, 0)
         require(validation.is_int(view_size) and view_size >= 4 and view_size % 2 == 0, "view_size", view_size,
@@ -93,6 +114,8 @@ class GridWorld(PlanningEnvironment):
         self.plan_capacity = plan_capacity
         self.plan_resolution = plan_resolution
         self.start_candidates = start_candidates
+        require(plan_view in PLAN_VIEWS, "plan_view", plan_view, f"one of {', '.join(PLAN_VIEWS)}")
+        self.plan_view = plan_view
         self.height = CELL * self.walls.shape[0]  # world units
         self.width = CELL * self.walls.shape[1]
         self.world_size = max(self.height, self.width)
@@ -225,6 +248,8 @@ class GridWorld(PlanningEnvironment):
         both = jnp.stack([state.obstacles.position, state.previous_obstacles])  # [2, K, 2]
         obstacles = self.draw_obstacles(both, origin)  # [2, N, N]
         goal = observation.box_coverage(state.goal.position[None, :], GOAL_HALF, origin, n)
+        if self.plan_view == "ahead":
+            plan = plan_ahead(plan, state.agent)
         if self.plan_resolution == CELL:  # waypoints are adjacent pixels
             line = observation.waypoint_pixels(plan.waypoints, plan.count, origin, n)
         else:

@@ -52,6 +52,7 @@ class Warehouse(GridWorld):
         plan_capacity: int = 256,
         plan_resolution: int = 2,
         start_candidates: int = 64,
+        plan_view: str = "line",
     ):
         """
         Args:
@@ -60,14 +61,14 @@ class Warehouse(GridWorld):
             stations: robot destinations, (x, y) world units, for a custom ``layout`` (None: the
                 free robot centres on an 8-unit lattice). Ignored by the default floor.
             num_obstacles: K robots.
-            view_size, plan_capacity, plan_resolution, start_candidates: see ``GridWorld``.
+            view_size, plan_capacity, plan_resolution, start_candidates, plan_view: see ``GridWorld``.
         """
         if layout is None:
             floor = floor_lib.default_floor()
         else:
             floor = floor_lib.custom_floor(geometry.parse_layout(layout), stations)
         floor_lib.check_floor(floor, num_obstacles)
-        super().__init__(floor.walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates)
+        super().__init__(floor.walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates, plan_view)
         self.floor = floor
         index, bits = floor_lib.route_moves(floor.roads, floor.stations, np.asarray(MOVES))
         self.stations = jnp.asarray(floor.stations)  # [D, 2] int32
