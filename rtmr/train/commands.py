@@ -92,5 +92,9 @@ def main(argv: list[str]) -> None:
 
 
 def train() -> None:
-    """Train a policy with PPO and the delay curriculum; writes a run folder (rtmr train --help)."""
-    raise NotImplementedError("rtmr.cli dispatches 'train' to rtmr.train.commands.main")  # pragma: no cover
+    """Train a policy with PPO and the delay curriculum; writes a run folder (rtmr train --help).
+
+    The entry ``rtmr --help`` lists. ``rtmr.cli`` hands ``rtmr train ARGS`` to ``main`` before tyro
+    sees them, because the defaults depend on ``--preset``; called directly, this trains the
+    ``quick`` preset's defaults."""
+    main([])
