@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rtmr.core.validation import ConfigError
+from rtmr.core.validation import ConfigError, check_int, check_number, require
 from rtmr.eval.runs import TRAINED, RunSpec
 
 #: A test-only hook: ``OUT``-relative run folder (e.g. ``warehouse/full/seed1``) whose task SIGKILLs
@@ -77,16 +77,12 @@ def ray_options(address: str | None, cpus_per_run: float, gpus_per_run: float, s
             if value != getattr(defaults, name):
                 raise ConfigError(f"{name}={value!r} is not allowed without --ray: it places runs on a Ray cluster")
         return None
-    if not (isinstance(seeds_per_run, int) and seeds_per_run >= 1):
-        raise ConfigError(f"seeds_per_run={seeds_per_run!r} is not allowed: seeds_per_run must be an integer >= 1")
-    if not cpus_per_run > 0:
-        raise ConfigError(f"cpus_per_run={cpus_per_run!r} is not allowed: cpus_per_run must be > 0")
-    if not gpus_per_run >= 0:
-        raise ConfigError(f"gpus_per_run={gpus_per_run!r} is not allowed: gpus_per_run must be >= 0")
-    if gpus_per_run > 1 and gpus_per_run != int(gpus_per_run):
-        raise ConfigError(f"gpus_per_run={gpus_per_run!r} is not allowed: above 1, gpus_per_run must be whole")
-    if not (isinstance(max_retries, int) and max_retries >= 0):
-        raise ConfigError(f"max_retries={max_retries!r} is not allowed: max_retries must be an integer >= 0")
+    check_int("seeds_per_run", seeds_per_run, 1)
+    check_number("cpus_per_run", cpus_per_run, 0, low_open=True)
+    check_number("gpus_per_run", gpus_per_run, 0)
+    require(gpus_per_run <= 1 or gpus_per_run == int(gpus_per_run), "gpus_per_run", gpus_per_run,
+            "a fraction of one GPU or a whole number of GPUs")
+    check_int("max_retries", max_retries, 0)
     address = None if address in ("", "default") else address
     if address not in (None, "auto", "local"):
         host, sep, port = address.removeprefix("ray://").rpartition(":")

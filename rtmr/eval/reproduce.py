@@ -218,18 +218,16 @@ def reproduce(
     """
     from rtmr.eval.cluster import ray_options
     from rtmr.eval.runs import evaluate_run, evaluation_path, parse_delay
-    from rtmr.train.presets import PRESETS
+    from rtmr.train.presets import check_preset
 
-    if preset not in PRESETS:
-        raise ConfigError(f"preset={preset!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
+    check_preset(preset)
     seeds = DEFAULT_SEEDS[preset] if seeds is None else check_int("seeds", seeds, 1)
     parse_delay(delay)
     cluster = ray_options(ray, cpus_per_run, gpus_per_run, seeds_per_run, max_retries)
     env_names = parse_envs(env)
     method_names = parse_methods(methods)
     episodes = DEFAULT_EPISODES[preset] if episodes is None else episodes
-    if episodes < 1:
-        raise ConfigError(f"episodes={episodes} is not allowed: episodes must be >= 1")
+    check_int("episodes", episodes, 1)
     seed_list = list(range(first_seed, first_seed + seeds))
     root = Path(out)
     command = "rtmr reproduce " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["reproduce"] else (

@@ -17,7 +17,6 @@ import tyro
 
 from rtmr.train.config import RunOptions, TrainConfig
 from rtmr.train.curriculum import scale_stages, single_stage
-from rtmr.train.presets import PRESETS
 
 PresetName = Literal["smoke", "quick", "paper"]
 
@@ -62,7 +61,7 @@ class TrainCommand:
 
 def _preset_name(argv: list[str]) -> str:
     """The value of ``--preset`` in ``argv`` (default quick), read before tyro builds the defaults."""
-    from rtmr.core.validation import require
+    from rtmr.train.presets import check_preset
 
     name = "quick"
     for i, arg in enumerate(argv):
@@ -70,8 +69,7 @@ def _preset_name(argv: list[str]) -> str:
             name = argv[i + 1]
         elif arg.startswith("--preset="):
             name = arg.partition("=")[2]
-    require(name in PRESETS, "preset", name, f"one of {', '.join(PRESETS)}")
-    return name
+    return check_preset(name)
 
 
 def parse(argv: list[str]) -> TrainCommand:

@@ -226,7 +226,7 @@ class Run:
             "stage": stage.index,
             "stage_iteration": k,
             "env_steps": self.steps(stage, k),
-            "iteration": int(sum(s.iterations for s in self.schedule[: stage.index]) + k),
+            "iteration": self.steps(stage, k) // self.spi,
             "train_seconds": self.train_seconds,
             "config": to_json(self.config),
             "num_actions": self.trainer.env.num_actions,

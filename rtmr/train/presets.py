@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from rtmr.core.validation import ConfigError
+from rtmr.core.validation import require
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
 
@@ -60,11 +60,14 @@ def smoke() -> TrainConfig:
     )
 
 
+def check_preset(name: str) -> str:
+    """``name`` if it is a preset's, else ``ConfigError`` naming the presets."""
+    require(name in PRESETS, "preset", name, f"one of {', '.join(PRESETS)}")
+    return name
+
+
 def preset(name: str, env: str = "Warehouse-v0", method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
     """The preset ``name`` for an environment and method."""
-    makers = {"smoke": smoke, "quick": quick, "paper": paper}
-    if name not in makers:
-        raise ConfigError(f"preset={name!r} is not allowed: preset must be one of {', '.join(PRESETS)}")
-    config = makers[name]()
+    config = {"smoke": smoke, "quick": quick, "paper": paper}[check_preset(name)]()
     return dataclasses.replace(config, env=EnvConfig(name=env), method=method, seed=seed, num_seeds=num_seeds)
 

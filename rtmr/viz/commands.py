@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from rtmr.core.validation import ConfigError
+from rtmr.core.validation import ConfigError, check_int
 
 POLICIES = ("random", "heuristic")
 
@@ -63,8 +63,7 @@ def render(
     from rtmr.core.vector import record_episode
     from rtmr.viz import viewer
 
-    if steps < 0:
-        raise ConfigError(f"steps={steps!r} is not allowed: steps must be an integer >= 0")
+    check_int("steps", steps, 0)
     if not out.lower().endswith((".gif", ".png")):
         raise ConfigError(f"out={out!r} is not allowed: out must end in .gif or .png")
     if checkpoint is not None:
