@@ -109,6 +109,10 @@ class PPOConfig:
     """Rewards are multiplied by this in the loss (Brax default)."""
     max_grad_norm: float | None = None
     """Global gradient norm clip; None is no clipping (Brax default)."""
+    update_chunk: int | None = None
+    """Not a hyperparameter: sequences per chunk when computing a minibatch's gradient
+    (``rtmr.train.ppo.ppo_loss_and_grad``). The same loss and gradient up to float summation order;
+    smaller chunks keep the activations in cache. None (or >= ``batch_size``) is one pass."""
 
     def __post_init__(self):
         for name in ("num_envs", "unroll_length", "batch_size", "num_minibatches", "num_updates_per_batch"):
@@ -129,6 +133,14 @@ class PPOConfig:
         check_number("reward_scaling", self.reward_scaling, 0.0, low_open=True)
         if self.max_grad_norm is not None:
             check_number("max_grad_norm", self.max_grad_norm, 0.0, low_open=True)
+        if self.update_chunk is not None:
+            check_int("update_chunk", self.update_chunk, 1)
+            require(
+                self.batch_size % self.update_chunk == 0 or self.update_chunk >= self.batch_size,
+                "update_chunk",
+                self.update_chunk,
+                f"a divisor of batch_size = {self.batch_size} (or >= it, one pass)",
+            )
 
 
 @dataclasses.dataclass(frozen=True)

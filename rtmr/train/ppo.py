@@ -110,6 +110,68 @@ def compute_gae(
     return jax.lax.stop_gradient(vs), jax.lax.stop_gradient(advantages)
 
 
+def gae_targets(
+    values: jax.Array, bootstrap_value: jax.Array, data: Batch, ppo: Any
+) -> tuple[jax.Array, jax.Array]:
+    """Value targets and (normalised, when ``ppo.normalize_advantage``) advantages, without gradient.
+
+    Args:
+        values: [T, b] V of each step's observation.
+        bootstrap_value: [b] V of the observation after each sequence.
+        data: ``Batch`` fields with leading [T, b].
+        ppo: ``PPOConfig``.
+
+    Returns:
+        (vs [T, b], advantages [T, b]).
+    """
+    truncation = data.truncated.astype(jnp.float32)
+    termination = (data.terminated & ~data.truncated).astype(jnp.float32)
+    rewards = data.reward * ppo.reward_scaling
+    vs, advantages = compute_gae(
+        truncation, termination, rewards, values, bootstrap_value, ppo.gae_lambda, ppo.discounting
+    )
+    if ppo.normalize_advantage:
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    return vs, advantages
+
+
+def loss_sums(
+    logits: jax.Array, values: jax.Array, data: Batch, vs: jax.Array, advantages: jax.Array, ppo: Any
+) -> dict[str, jax.Array]:
+    """Sums over the given steps (any common leading shape) of the terms whose means make the loss."""
+    log_prob = distribution.learned_log_prob(logits, data.action, data.control_learned, data.plan_learned)
+    log_ratio = log_prob - data.log_prob
+    ratio = jnp.exp(log_ratio)
+    surrogate = jnp.minimum(
+        ratio * advantages, jnp.clip(ratio, 1 - ppo.clipping_epsilon, 1 + ppo.clipping_epsilon) * advantages
+    )
+    return {
+        "surrogate": jnp.sum(surrogate),
+        "squared_error": jnp.sum((vs - values) ** 2),
+        "entropy": jnp.sum(distribution.entropy(logits)),
+        "approx_kl": jnp.sum(ratio - 1.0 - log_ratio),
+        "clipped": jnp.sum((jnp.abs(ratio - 1.0) > ppo.clipping_epsilon).astype(jnp.float32)),
+    }
+
+
+def loss_from_sums(sums: dict[str, jax.Array], count: int, ppo: Any) -> tuple[jax.Array, dict[str, jax.Array]]:
+    """Brax's total loss and the logged metrics from ``loss_sums`` over ``count`` steps."""
+    policy_loss = -sums["surrogate"] / count
+    value_loss = 0.5 * ppo.vf_loss_coefficient * sums["squared_error"] / count
+    entropy = sums["entropy"] / count
+    entropy_loss = -ppo.entropy_cost * entropy
+    total = policy_loss + value_loss + entropy_loss
+    return total, {
+        "loss/total": total,
+        "loss/policy": policy_loss,
+        "loss/value": value_loss,
+        "loss/entropy": entropy_loss,
+        "policy/entropy": entropy,
+        "policy/approx_kl": sums["approx_kl"] / count,
+        "policy/clip_fraction": sums["clipped"] / count,
+    }
+
+
 def ppo_loss(
     params: Any,
     apply_fn: Any,
@@ -130,35 +192,65 @@ def ppo_loss(
     data = jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), batch.replace(bootstrap_observation=None))  # [T, b]
     logits, values = apply_fn(params, data.observation)
     _, bootstrap_value = apply_fn(params, batch.bootstrap_observation)
-    truncation = data.truncated.astype(jnp.float32)
-    termination = (data.terminated & ~data.truncated).astype(jnp.float32)
-    rewards = data.reward * ppo.reward_scaling
-    vs, advantages = compute_gae(
-        truncation, termination, rewards, values, bootstrap_value, ppo.gae_lambda, ppo.discounting
-    )
-    if ppo.normalize_advantage:
-        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    vs, advantages = gae_targets(values, bootstrap_value, data, ppo)
+    return loss_from_sums(loss_sums(logits, values, data, vs, advantages, ppo), values.size, ppo)
 
-    log_prob = distribution.learned_log_prob(logits, data.action, data.control_learned, data.plan_learned)
-    log_ratio = log_prob - data.log_prob
-    ratio = jnp.exp(log_ratio)
-    surrogate = jnp.minimum(
-        ratio * advantages, jnp.clip(ratio, 1 - ppo.clipping_epsilon, 1 + ppo.clipping_epsilon) * advantages
-    )
-    policy_loss = -jnp.mean(surrogate)
-    value_loss = 0.5 * ppo.vf_loss_coefficient * jnp.mean((vs - values) ** 2)
-    entropy = jnp.mean(distribution.entropy(logits))
-    entropy_loss = -ppo.entropy_cost * entropy
-    total = policy_loss + value_loss + entropy_loss
-    return total, {
-        "loss/total": total,
-        "loss/policy": policy_loss,
-        "loss/value": value_loss,
-        "loss/entropy": entropy_loss,
-        "policy/entropy": entropy,
-        "policy/approx_kl": jnp.mean(ratio - 1.0 - log_ratio),
-        "policy/clip_fraction": jnp.mean(jnp.abs(ratio - 1.0) > ppo.clipping_epsilon),
-    }
+
+def ppo_loss_and_grad(
+    params: Any,
+    apply_fn: Any,
+    batch: Batch,
+    ppo: Any,
+    chunk: int | None,
+) -> tuple[tuple[jax.Array, dict[str, jax.Array]], Any]:
+    """``jax.value_and_grad(ppo_loss, has_aux=True)``, computed ``chunk`` sequences at a time.
+
+    The same loss and gradient as ``ppo_loss`` up to floating-point summation order, in two passes
+    over the minibatch: the values of every step (for GAE and the advantage normalisation, which
+    need the whole minibatch), then the gradient of each chunk's share of the loss, summed. The
+    network sees ``chunk * T`` observations at a time instead of ``b * T``: on a CPU the
+    activations of a chunk stay in cache, which more than pays for the extra forward pass
+    (``docs/performance.md``).
+
+    Args:
+        chunk: sequences per chunk, a divisor of b; None (or >= b) is ``ppo_loss`` in one pass.
+
+    Returns:
+        ((loss [], metrics), grads) like ``jax.value_and_grad(ppo_loss, has_aux=True)``.
+    """
+    b = batch.action.shape[0]
+    if chunk is None or chunk >= b:
+        return jax.value_and_grad(ppo_loss, has_aux=True)(params, apply_fn, batch, ppo)
+    if b % chunk:
+        raise ValueError(f"update_chunk={chunk} is not allowed: it must divide the minibatch's {b} sequences")
+    n = b // chunk
+    chunks = jax.tree.map(
+        lambda x: x.reshape((n, chunk, *x.shape[1:])), batch.replace(bootstrap_observation=None)
+    )  # [n, chunk, T, ...]
+    values = jax.lax.map(lambda obs: apply_fn(params, obs)[1], chunks.observation).reshape(b, -1)  # [b, T]
+    _, bootstrap_value = apply_fn(params, batch.bootstrap_observation)
+    data = jax.tree.map(lambda x: jnp.swapaxes(x, 0, 1), batch.replace(bootstrap_observation=None))  # [T, b]
+    vs, advantages = gae_targets(jax.lax.stop_gradient(values).T, bootstrap_value, data, ppo)
+    targets = jax.tree.map(lambda x: x.T.reshape(n, chunk, -1), (vs, advantages))  # [n, chunk, T]
+    count = values.size
+
+    def chunk_loss(prm, part, part_vs, part_adv):
+        logits, part_values = apply_fn(prm, part.observation)
+        sums = loss_sums(logits, part_values, part, part_vs, part_adv, ppo)
+        return loss_from_sums(sums, count, ppo)[0], sums
+
+    grad_chunk = jax.value_and_grad(chunk_loss, has_aux=True)
+
+    def body(acc, inputs):
+        part, (part_vs, part_adv) = inputs
+        (_, sums), grads = grad_chunk(params, part, part_vs, part_adv)
+        return jax.tree.map(jnp.add, acc, (sums, grads)), None
+
+    zero_sums = {k: jnp.zeros(()) for k in ("surrogate", "squared_error", "entropy", "approx_kl", "clipped")}
+    zero = (zero_sums, jax.tree.map(jnp.zeros_like, params))
+    (sums, grads), _ = jax.lax.scan(body, zero, (chunks, targets))
+    total, metrics = loss_from_sums(sums, count, ppo)
+    return (total, metrics), grads
 
 
 # optax >= 0.2.5 moved the global norm to optax.tree.norm
@@ -283,11 +375,10 @@ class PPO:
     def update(self, params: Any, opt_state: Any, batch: Batch, key: jax.Array):
         """``num_updates_per_batch`` reshuffled passes of ``num_minibatches`` Adam steps."""
         ppo = self.ppo
-        grad_fn = jax.value_and_grad(ppo_loss, has_aux=True)
 
         def minibatch(carry, mb):
             params, opt_state = carry
-            (_, metrics), grads = grad_fn(params, self.apply, mb, ppo)
+            (_, metrics), grads = ppo_loss_and_grad(params, self.apply, mb, ppo, ppo.update_chunk)
             updates, opt_state = self.optimizer.update(grads, opt_state, params)
             params = optax.apply_updates(params, updates)
             metrics["optim/grad_norm"] = _global_norm(grads)

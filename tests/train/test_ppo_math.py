@@ -168,3 +168,58 @@ def test_ppo_loss_counts_only_the_learned_part():
     inner = g / np.maximum(p, 1e-12)  # d loss / d log-mass of each joint action
     np.testing.assert_allclose(inner - inner.mean(axis=2, keepdims=True), 0.0, atol=1e-4)
     assert np.abs(g).max() > 1e-4  # the plan bit does get a gradient
+
+
+def _random_minibatch(rng, b, t_len, obs_shape):
+    """A minibatch of ``b`` sequences of random observations and signals for the real network."""
+    from rtmr.core.realtime import RealTimeObservation
+
+    def obs(*lead):
+        return RealTimeObservation(
+            base=jnp.asarray(rng.integers(0, 256, size=(*lead, *obs_shape)), jnp.uint8),
+            wait_fraction=jnp.asarray(rng.random(lead), jnp.float32),
+            waiting=jnp.asarray(rng.random(lead) < 0.5),
+        )
+
+    return Batch(
+        observation=obs(b, t_len),
+        action=jnp.asarray(rng.integers(0, 10, size=(b, t_len)), jnp.int32),
+        control_learned=jnp.asarray(rng.random((b, t_len)) < 0.8),
+        plan_learned=jnp.asarray(rng.random((b, t_len)) < 0.8),
+        log_prob=jnp.asarray(np.log(0.1) + rng.normal(scale=0.2, size=(b, t_len)), jnp.float32),
+        reward=jnp.asarray(rng.normal(size=(b, t_len)), jnp.float32),
+        terminated=jnp.asarray(rng.random((b, t_len)) < 0.05),
+        truncated=jnp.asarray(rng.random((b, t_len)) < 0.05),
+        bootstrap_observation=obs(b),
+    )
+
+
+@pytest.mark.parametrize("chunk", [1, 2, 4])
+def test_chunked_gradient_equals_the_one_pass_gradient(chunk):
+    from rtmr.train.config import NetworkConfig
+    from rtmr.train.networks import make_network
+    from rtmr.train.ppo import ppo_loss_and_grad
+
+    rng = np.random.default_rng(3)
+    batch = _random_minibatch(rng, b=8, t_len=6, obs_shape=(12, 12, 5))
+    network = make_network(10, NetworkConfig(conv=((8, 4, 4), (8, 3, 1)), hidden=16))
+    params = network.init(jax.random.PRNGKey(0), jax.tree.map(lambda x: x[0, 0], batch.observation))
+    cfg = PPOConfig(entropy_cost=0.01)
+    (total, metrics), grads = jax.value_and_grad(ppo_loss, has_aux=True)(params, network.apply, batch, cfg)
+    (c_total, c_metrics), c_grads = ppo_loss_and_grad(params, network.apply, batch, cfg, chunk)
+    np.testing.assert_allclose(float(c_total), float(total), rtol=1e-5, atol=1e-7)
+    for name in metrics:
+        np.testing.assert_allclose(float(c_metrics[name]), float(metrics[name]), rtol=1e-5, atol=1e-6, err_msg=name)
+    for got, want in zip(jax.tree.leaves(c_grads), jax.tree.leaves(grads)):
+        np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=1e-4, atol=1e-6)
+    assert max(float(jnp.abs(g).max()) for g in jax.tree.leaves(grads)) > 1e-3  # a gradient to compare
+
+
+def test_update_chunk_must_divide_the_minibatch():
+    from rtmr.core.validation import ConfigError
+
+    with pytest.raises(ConfigError, match="update_chunk"):
+        PPOConfig(batch_size=256, update_chunk=24)
+    with pytest.raises(ConfigError, match="update_chunk"):
+        PPOConfig(update_chunk=0)
+    assert PPOConfig(batch_size=256, update_chunk=16).update_chunk == 16
