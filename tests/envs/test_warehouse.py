@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from rtmr.core.interface import DOWN, LEFT, RIGHT, UP
+from rtmr.core.validation import ConfigError
 from rtmr.envs.gridworld import geometry
 from rtmr.envs.warehouse import Warehouse
 from rtmr.envs.warehouse import layout as floor_lib
@@ -160,3 +161,26 @@ def test_invariants_over_random_episodes(warehouse):
     assert (after.previous_obstacles[kept] == before.obstacles.position[kept]).all()
     assert obs.shape == (steps, b, 32, 32, 5) and obs.dtype == np.uint8
     assert done.any()
+
+
+@pytest.mark.parametrize("refund", [0.0, 0.5, 1.0])
+def test_collision_refund_takes_back_the_progress_earned(refund):
+    # Walking right at a goal behind an oncoming robot: progress is earned, then the robot is hit.
+    env = corridor_env()
+    params = env.default_params(goal_move_prob=0.0, progress_weight=4.0, collision_refund=refund)
+    state = env.init(jax.random.key(0), params)
+    state = place(state, agent=(6, 4), goal=(44, 4), obstacles=robots([(30, 4)], [0], [LEFT]))
+    trs = scripted(env, params, state, [RIGHT] * 20)
+    last = trs[-1]
+    assert bool(last.state.collision)
+    progress = float(last.state.episode_progress)
+    assert progress > 0.1  # the walk earned something to take back
+    returned = float(env.metrics(last.state)["return"])
+    assert returned == pytest.approx(-1.0 + (1.0 - refund) * progress, abs=1e-5)
+    # the steps before the collision are untouched: only the collision step pays the refund
+    np.testing.assert_allclose([float(tr.reward) for tr in trs[:-1]], [4.0 * 2 / env.world_size] * (len(trs) - 1), rtol=1e-5)
+
+
+def test_collision_refund_is_a_fraction():
+    with pytest.raises(ConfigError, match="collision_refund"):
+        corridor_env().default_params(collision_refund=1.5)

@@ -17,8 +17,9 @@ Reward R_e: ``success_reward`` on success, ``collision_reward`` on collision, pl
 term ``progress_weight · (|agent − goal'| − |agent' − goal'|) / world_size``: how much closer the
 agent's own move brought it to the goal's new position (primes: after the step). It is zero for
 Stay and for a blocked move, and it does not reward surviving or ending an episode (why not a
-potential-based term: ``docs/environments.md``). The plan cost r^p is the real-time wrapper's,
-not the environment's.
+potential-based term: ``docs/environments.md``). With ``collision_refund = c`` a collision also
+takes back ``c`` times the episode's net progress reward so far, when positive. The plan cost r^p
+is the real-time wrapper's, not the environment's.
 
 Start states: ``rtmr.envs.gridworld.generator``. Planner f: ``rtmr.envs.gridworld.lattice``.
 Tunable settings, their defaults and validation: ``rtmr.envs.gridworld.types.GridWorldConfig``.
@@ -187,10 +188,14 @@ class GridWorld(PlanningEnvironment):
         t = state.t + 1
         truncated = ~terminated & (t >= params.horizon)
 
+        progress = self.progress(state.agent, agent, goal.position, params)
+        episode_progress = state.episode_progress + progress
+        refund = jnp.where(collision, params.collision_refund * jnp.maximum(episode_progress, 0.0), 0.0)
         reward = (
             jnp.where(success, params.success_reward, 0.0)
             + jnp.where(collision, params.collision_reward, 0.0)
-            + self.progress(state.agent, agent, goal.position, params)
+            + progress
+            - refund
         ).astype(jnp.float32)
         new = GridWorldState(
             agent=agent,
@@ -202,6 +207,7 @@ class GridWorld(PlanningEnvironment):
             collision=collision,
             timeout=truncated,
             episode_return=state.episode_return + reward,
+            episode_progress=episode_progress,
         )
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)
 

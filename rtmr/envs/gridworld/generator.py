@@ -53,6 +53,7 @@ def start_state(
         collision=false,
         timeout=false,
         episode_return=jnp.zeros((), jnp.float32),
+        episode_progress=jnp.zeros((), jnp.float32),
     )
 
 

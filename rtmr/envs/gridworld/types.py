@@ -31,6 +31,7 @@ class GridWorldParams:
     success_reward: jax.Array  # [] float32
     collision_reward: jax.Array  # [] float32
     progress_weight: jax.Array  # [] float32
+    collision_refund: jax.Array  # [] float32
     start_distance: jax.Array  # [] float32
     obstacle_clearance: jax.Array  # [] float32
     plan_margin: jax.Array  # [] int32
@@ -57,6 +58,10 @@ class GridWorldConfig:
     """R_e on touching an obstacle (a penalty: <= 0)."""
     progress_weight: float = 4.0
     """Scale of the progress term (the agent's approach to the goal); 0 turns it off."""
+    collision_refund: float = 0.0
+    """Fraction in [0, 1] of the episode's net progress reward (when positive) taken back on a
+    collision; 1 makes a collision's return ``collision_reward`` whatever progress came before, so
+    a collision is never better than a time-out (``docs/environments.md``)."""
     start_distance: float = 48.0
     """Least agent-goal centre distance at reset, units (when a candidate allows it)."""
     obstacle_clearance: float = 16.0
@@ -72,6 +77,7 @@ class GridWorldConfig:
         self._set("success_reward", check_number("success_reward", self.success_reward))
         self._set("collision_reward", check_number("collision_reward", self.collision_reward, None, 0.0))
         self._set("progress_weight", check_number("progress_weight", self.progress_weight, 0.0))
+        self._set("collision_refund", check_number("collision_refund", self.collision_refund, 0.0, 1.0))
         self._set("start_distance", check_number("start_distance", self.start_distance, 0.0))
         self._set("obstacle_clearance", check_number("obstacle_clearance", self.obstacle_clearance, 0.0))
         self._set("plan_margin", check_int("plan_margin", self.plan_margin, 0))
@@ -109,3 +115,4 @@ class GridWorldState:
     collision: jax.Array  # [] bool the episode ended by touching an obstacle
     timeout: jax.Array  # [] bool the episode was truncated at the horizon
     episode_return: jax.Array  # [] float32 sum of R_e this episode
+    episode_progress: jax.Array  # [] float32 sum of the progress term this episode (before any refund)
