@@ -27,12 +27,12 @@ from typing import Any
 from rtmr.core.validation import ConfigError, check_int
 from rtmr.eval.runs import ENVS, TRAINED, RunSpec, train_spec
 
-DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "paper": 2048}
+DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "medium": 2048, "paper": 2048}
 #: Seeds per method when ``--seeds`` is not given (the paper: 20).
-DEFAULT_SEEDS = {"smoke": 2, "quick": 3, "paper": 20}
+DEFAULT_SEEDS = {"smoke": 2, "quick": 3, "medium": 5, "paper": 20}
 #: Assumed training speed for the up-front estimate before any run has been measured
 #: (steps per second, one seed, 2-core CPU; see the README's benchmark section).
-ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "paper": 3000.0}
+ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "medium": 6000.0, "paper": 3000.0}
 
 
 def parse_envs(text: str) -> list[str]:
@@ -195,13 +195,14 @@ def reproduce(
 
     Args:
         env: warehouse, evade, or both.
-        preset: smoke (seconds per run), quick (minutes per run on a 2-core CPU) or paper (Table 3
-            and the 5×10^7-step curriculum: hours per run on a CPU).
+        preset: smoke (seconds per run), quick (minutes per run on a 2-core CPU), medium (at most
+            15 minutes per run, Table 3's evaluation) or paper (Table 3 and the 5×10^7-step
+            curriculum: hours per run on a CPU).
         seeds: how many seeds per method (seeds first_seed .. first_seed + seeds - 1); default the
-            preset's: smoke 2, quick 3, paper 20 (the paper's).
+            preset's: smoke 2, quick 3, medium 5, paper 20 (the paper's).
         methods: "all" (the paper's seven) or a comma-separated list, e.g. full,freeze,fixed-clock-20.
         out: output folder; what is already in it is reused.
-        episodes: evaluation episodes per seed (default: smoke 16, quick 512, paper 2048).
+        episodes: evaluation episodes per seed (default: smoke 16, quick 512, medium and paper 2048).
         delay: δ at evaluation: an integer (the paper: 20), uniform:LOW:HIGH or categorical:D=W,...
         eval_batch: evaluation episodes run together.
         first_seed: the first seed.

@@ -18,7 +18,7 @@ import tyro
 from rtmr.train.config import RunOptions, TrainConfig
 from rtmr.train.curriculum import scale_stages, single_stage
 
-PresetName = Literal["smoke", "quick", "paper"]
+PresetName = Literal["smoke", "quick", "medium", "paper"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,7 +26,8 @@ class TrainCommand:
     """Train a policy with PPO and the delay curriculum; writes a run folder."""
 
     preset: PresetName = "quick"
-    """smoke (seconds, tests), quick (minutes on a CPU), paper (Table 3 exactly); its values are the
+    """smoke (seconds, tests), quick (minutes on a CPU), medium (at most 15 minutes on a CPU,
+    Table 3's evaluation), paper (Table 3 exactly); its values are the
     defaults of every other flag."""
     config: Annotated[TrainConfig, tyro.conf.OmitArgPrefixes] = TrainConfig()
     run: Annotated[RunOptions, tyro.conf.OmitArgPrefixes] = RunOptions()

@@ -12,6 +12,9 @@
   **sampled (not deterministic) evaluation**: at this scale the learned request probability stays
   below 1/2 on every step, so the most likely joint action never asks for a plan and the
   deterministic policy shows none of the planning the trained policy does (``docs/training.md``).
+* ``medium``: at most 15 minutes a run on a 2-core CPU with Table 3's deterministic evaluation on
+  2048 final episodes: quick's PPO settings at 4.2 M steps, (2, 2.1M), (10, 0.63M), (20, 1.47M)
+  (``docs/results/medium/README.md`` has the criterion it was chosen by).
 * ``smoke``: seconds; for tests only: a handful of environments and iterations and a tiny network.
 
 Command-line overrides are applied on top (``rtmr.train.commands``).
@@ -25,7 +28,7 @@ from rtmr.core.validation import require
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
 
-PRESETS = ("smoke", "quick", "paper")
+PRESETS = ("smoke", "quick", "medium", "paper")
 
 
 def paper() -> TrainConfig:
@@ -49,6 +52,24 @@ def quick() -> TrainConfig:
     )
 
 
+def medium() -> TrainConfig:
+    """At most 15 minutes a run on a 2-core CPU (about 11 for Warehouse), with Table 3's evaluation
+    (deterministic, 2048 final episodes): quick's PPO settings at 4.2× quick's steps. Table 3's own
+    PPO at a tenth of the paper's steps was tried first and failed the criterion written for this
+    choice (``docs/results/medium/README.md``)."""
+    q = quick()
+    return dataclasses.replace(
+        q,
+        curriculum=CurriculumConfig(stages=MEDIUM_STAGES),
+        eval=EvalConfig(num_evals=3, num_eval_envs=128, final_episodes=2048, deterministic=True),
+        preset="medium",
+    )
+
+
+#: quick's curriculum scaled to 4.2 M steps (``scale_stages``): 8,200 Adam steps in all.
+MEDIUM_STAGES = (Stage(2, 2_100_000), Stage(10, 630_000), Stage(20, 1_470_000))
+
+
 def smoke() -> TrainConfig:
     """Seconds: for tests and for checking that a command line works."""
     return TrainConfig(
@@ -68,6 +89,6 @@ def check_preset(name: str) -> str:
 
 def preset(name: str, env: str = "Warehouse-v0", method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
     """The preset ``name`` for an environment and method."""
-    config = {"smoke": smoke, "quick": quick, "paper": paper}[check_preset(name)]()
+    config = {"smoke": smoke, "quick": quick, "medium": medium, "paper": paper}[check_preset(name)]()
     return dataclasses.replace(config, env=EnvConfig(name=env), method=method, seed=seed, num_seeds=num_seeds)
 

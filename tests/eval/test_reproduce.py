@@ -129,7 +129,7 @@ def test_tables_only_tabulates_what_is_evaluated_and_trains_nothing(tmp_path):
 def test_the_number_of_seeds_defaults_to_the_presets(tmp_path, capsys):
     from rtmr.eval.reproduce import reproduce
 
-    for preset, seeds in (("paper", 20), ("quick", 3)):
+    for preset, seeds in (("paper", 20), ("medium", 5), ("quick", 3)):
         reproduce(env="warehouse", preset=preset, methods="full", out=str(tmp_path / preset), tables_only=True)
         assert f"tables only: {seeds} of {seeds} runs" in capsys.readouterr().out
     reproduce(env="warehouse", preset="paper", seeds=2, methods="full", out=str(tmp_path / "two"), tables_only=True)

@@ -168,6 +168,22 @@ def test_the_command_line_is_the_config_with_the_preset_as_defaults():
     assert [(s.delay, s.steps) for s in config.curriculum.stages] == [(20, 1200)]
 
 
+def test_the_medium_preset_is_quick_training_with_table_3s_evaluation():
+    from rtmr.train.commands import parse
+    from rtmr.train.presets import preset
+
+    config, quick = preset("medium"), preset("quick")
+    assert config.ppo == quick.ppo and config.network == quick.network
+    assert [(s.delay, s.steps) for s in config.curriculum.stages] == [(2, 2_100_000), (10, 630_000), (20, 1_470_000)]
+    assert config.eval.deterministic and config.eval.final_episodes == 2048  # Table 3's evaluation
+    # the same run as the quick preset at --total-steps 4200000 with Table 3's evaluation
+    probe, _ = parse(["--preset", "quick", "--total-steps", "4200000", "--deterministic", "--final-episodes", "2048",
+                      "--num-eval-envs", "128"]).resolved()
+    assert probe.curriculum == config.curriculum and probe.eval == config.eval and probe.ppo == config.ppo
+    resolved, run = parse(["--preset", "medium", "--method", "freeze"]).resolved()
+    assert resolved.preset == "medium" and str(run.out) == "runs/warehouse-freeze-medium-s0"
+
+
 def test_a_config_survives_its_json_form():
     from rtmr.train.config import from_json, to_json
 
