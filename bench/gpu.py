@@ -8,10 +8,12 @@ rate it projects the wall time of the paper's 280 runs (2 environments x 7 metho
 5x10^7 steps) on one such device and on N of them.
 
 On a machine without a GPU (or with ``--tiny``) it runs the same code at a tiny size (the toy maze,
-the smoke preset, 1 and 2 seeds) and prints the same keys, so a test covers it.
+the smoke preset, 1 and 2 seeds) and prints the same keys, so a test covers it; ``--table3`` runs
+Table 3 on the CPU (the README's table of 1, 2 and 4 seeds on this machine).
 
     python bench/gpu.py                   # Warehouse, Table 3, seeds 1 4 16 (a GPU: under 8 minutes)
     python bench/gpu.py --tiny            # seconds, any machine
+    python bench/gpu.py --table3 --seeds 1 2 4 --iterations 2   # this CPU at Table 3 (minutes)
 """
 
 from __future__ import annotations
@@ -67,13 +69,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=None, help="vmapped seeds per program (1 4 16)")
     parser.add_argument("--iterations", type=int, default=None, help="timed iterations per setting")
     parser.add_argument("--tiny", action="store_true", help="the toy maze at the smoke preset (any machine)")
+    parser.add_argument("--table3", action="store_true",
+                        help="Table 3 size even without a GPU (this CPU's seeds table: --seeds 1 2 4)")
     parser.add_argument("--devices", type=int, nargs="+", default=[1, 8, 32], help="N for the projection")
     args = parser.parse_args()
 
     import jax
 
     gpu = jax.devices()[0].platform == "gpu"
-    tiny = args.tiny or not gpu
+    tiny = args.tiny or not (gpu or args.table3)
     env = "toymaze" if tiny else args.env
     seeds = args.seeds or ([1, 2] if tiny else [1, 4, 16])
     iterations = args.iterations or (2 if tiny else 3)

@@ -50,6 +50,7 @@ def main() -> None:
     parser.add_argument("--hidden", type=int, default=None)
     parser.add_argument("--separate", action="store_true", help="separate policy and value torsos")
     parser.add_argument("--num-envs", type=int, default=None)
+    parser.add_argument("--update-chunk", type=int, default=None, help="PPOConfig.update_chunk (sequences)")
     parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args()
 
@@ -69,6 +70,8 @@ def main() -> None:
     if args.separate:
         network = dataclasses.replace(network, shared=False)
     ppo_config = config.ppo if args.num_envs is None else dataclasses.replace(config.ppo, num_envs=args.num_envs)
+    if args.update_chunk is not None:
+        ppo_config = dataclasses.replace(ppo_config, update_chunk=args.update_chunk)
     config = dataclasses.replace(
         config, env=resolve_env(config.env), network=network, ppo=ppo_config, method=args.method
     )
