@@ -20,6 +20,7 @@ compacted delivery's bookkeeping, fusion across pieces).
 Usage:
     python bench/profile_training.py --env warehouse
     python bench/profile_training.py --env warehouse --trace /tmp/rtmr-trace   # + jax.profiler trace
+    python bench/profile_training.py --env toymaze --preset smoke --repeats 1   # seconds (the test)
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ def main() -> None:
     parser.add_argument("--env", default="warehouse")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--trace", default=None, help="also write a jax.profiler trace of one iteration here")
-    parser.add_argument("--precision", default=None, help="network precision (as the train option)")
+    parser.add_argument("--preset", default="paper", help="paper (Table 3, the default) or smoke (seconds, for tests)")
     args = parser.parse_args()
 
     import dataclasses
@@ -77,10 +78,8 @@ def main() -> None:
     from rtmr.train.ppo import PPO, ppo_loss
     from rtmr.train.presets import preset
 
-    config = preset("paper", env=args.env)
+    config = preset(args.preset, env=args.env)
     config = dataclasses.replace(config, env=resolve_env(config.env))
-    if args.precision:
-        config = dataclasses.replace(config, network=dataclasses.replace(config.network, precision=args.precision))
     env, env_params = build_env(config)
     ppo = PPO(env, config)
     cfg = config.ppo
@@ -154,6 +153,7 @@ def main() -> None:
     per_iteration = {name: t["seconds"] * n for name, (t, n) in pieces.items() if n}
     result = {
         "env": config.env.name,
+        "preset": config.preset,
         "device": jax.devices()[0].device_kind,
         "steps_per_iteration": steps,
         "pieces": {name: {**t, "calls_per_iteration": n} for name, (t, n) in pieces.items()},

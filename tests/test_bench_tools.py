@@ -1,0 +1,36 @@
+"""The profiling and side-by-side benchmark scripts run their real code paths (nothing here is timed)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+
+@pytest.mark.slow
+def test_the_profile_prints_every_piece_at_a_tiny_size():
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "profile_training.py"), "--env", "toymaze",
+                          "--preset", "smoke", "--repeats", "1"], capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    body = json.loads(out.stdout)
+    assert body["preset"] == "smoke" and body["env"] == "ToyMaze-v0"
+    pieces = body["pieces"]
+    for name in ("rollout/network_forward", "rollout/observation", "update/loss_value_and_grad", "update/optimizer"):
+        assert pieces[name]["seconds"] > 0, name
+    assert pieces["update/loss_value_and_grad"]["flops"] > pieces["update/network_forward"]["flops"] > 0
+    assert set(body["per_iteration_seconds"]) <= set(pieces)
+    assert body["matmul_peak_gflop_per_s"]["float32"] > 0
+
+
+def test_compare_exports_a_commit_and_runs_its_own_tree(tmp_path):
+    import compare
+
+    commit = compare.export("HEAD", tmp_path)
+    assert len(commit) == 40 and (tmp_path / "rtmr" / "__init__.py").exists()
+    assert (tmp_path / "bench" / "train_throughput.py").exists()
+    with pytest.raises(subprocess.CalledProcessError):
+        compare.export("no-such-revision", tmp_path / "x")
