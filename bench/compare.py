@@ -44,12 +44,12 @@ def export(rev: str, where: Path) -> str:
 
 def run(tree: Path, args: list[str]) -> dict:
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    where = subprocess.run([sys.executable, "-c", "import rtmr; print(rtmr.__file__)"], env=env, check=True,
-                           capture_output=True, text=True).stdout.strip()
+    where = subprocess.run([sys.executable, "-c", "import rtmr; print(rtmr.__file__)"], env=env, cwd=tree,
+                           check=True, capture_output=True, text=True).stdout.strip()
     if not Path(where).resolve().is_relative_to(tree.resolve()):
         raise RuntimeError(f"{tree}: python imports rtmr from {where}, not from this tree")
-    out = subprocess.run([sys.executable, str(tree / "bench" / "train_throughput.py"), *args], env=env, check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run([sys.executable, str(tree / "bench" / "train_throughput.py"), *args], env=env, cwd=tree,
+                         check=True, capture_output=True, text=True).stdout
     return json.loads(out)
 
 

@@ -66,7 +66,7 @@ def medium() -> TrainConfig:
     )
 
 
-#: quick's curriculum scaled to 4.2 M steps (``scale_stages``): 8,200 Adam steps in all.
+#: quick's curriculum scaled to 4.2 M steps (``scale_stages``): 260 iterations, 8,320 Adam steps.
 MEDIUM_STAGES = (Stage(2, 2_100_000), Stage(10, 630_000), Stage(20, 1_470_000))
 
 
