@@ -112,7 +112,8 @@ class PPOConfig:
     update_chunk: int | None = None
     """Not a hyperparameter: sequences per chunk when computing a minibatch's gradient
     (``rtmr.train.ppo.ppo_loss_and_grad``). The same loss and gradient up to float summation order;
-    smaller chunks keep the activations in cache. None (or >= ``batch_size``) is one pass."""
+    smaller chunks keep the activations in cache, but on the 2-core CPU the whole update measured
+    0.96× with chunks of 16 (``docs/performance.md``). None (or >= ``batch_size``) is one pass."""
 
     def __post_init__(self):
         for name in ("num_envs", "unroll_length", "batch_size", "num_minibatches", "num_updates_per_batch"):

@@ -208,9 +208,9 @@ def ppo_loss_and_grad(
     The same loss and gradient as ``ppo_loss`` up to floating-point summation order, in two passes
     over the minibatch: the values of every step (for GAE and the advantage normalisation, which
     need the whole minibatch), then the gradient of each chunk's share of the loss, summed. The
-    network sees ``chunk * T`` observations at a time instead of ``b * T``: on a CPU the
-    activations of a chunk stay in cache, which more than pays for the extra forward pass
-    (``docs/performance.md``).
+    network sees ``chunk * T`` observations at a time instead of ``b * T``, so a chunk's activations
+    stay in cache: one minibatch's gradient alone is faster (1.7× on one core), but inside the whole
+    update on the 2-core CPU it measured 0.96× (``docs/performance.md``), hence off by default.
 
     Args:
         chunk: sequences per chunk, a divisor of b; None (or >= b) is ``ppo_loss`` in one pass.
