@@ -75,7 +75,7 @@ def main() -> None:
 
     from rtmr.train.environment import build_env, resolve_env
     from rtmr.train.methods import parse_method
-    from rtmr.train.ppo import PPO, ppo_loss
+    from rtmr.train.ppo import PPO, compute_gae, ppo_loss_and_grad
     from rtmr.train.presets import preset
 
     config = preset(args.preset, env=args.env)
@@ -100,33 +100,36 @@ def main() -> None:
     no_request = jnp.zeros((B,), jnp.int32)  # control 0, no plan bit
 
     pieces = {}
-    pieces["rollout/network_forward"] = (timed(lambda p, o: ppo.apply(p, o), state.params, ts.observation, repeats=r), rollout_steps)
+    pieces["rollout/network_forward"] = (
+        timed(lambda p, o: ppo.apply(p, o), state.params, ts.observation, repeats=r),
+        rollout_steps,
+    )
     pieces["rollout/dynamics"] = (
-        timed(lambda k, s, a: jax.vmap(rt.advance, in_axes=(0, 0, 0, None))(k, s, a, env_params), keys, ts.state, no_request, repeats=r),
+        timed(lambda k, s, a: jax.vmap(rt.advance, in_axes=(0, 0, 0, None))(k, s, a, env_params),
+              keys, ts.state, no_request, repeats=r),
         rollout_steps,
     )
     pieces["rollout/observation"] = (
         timed(lambda s: jax.vmap(rt.observe, in_axes=(0, None))(s, env_params), ts.state, repeats=r),
         rollout_steps,
     )
-    plan_one = timed(lambda s: jax.vmap(rt.env.plan, in_axes=(0, None))(s, env_params.env), ts.state.env_state, repeats=r)
+    plan_one = timed(lambda s: jax.vmap(rt.env.plan, in_axes=(0, None))(s, env_params.env), ts.state.env_state,
+                     repeats=r)
     pieces["rollout/planner_per_batch_of_all_envs"] = (plan_one, 0)
     pieces["rollout/vec_step_no_delivery"] = (
-        timed(lambda k, s, a: ppo.vec.step(k, s, a, env_params), jax.random.PRNGKey(4), ts.state, no_request, repeats=r),
+        timed(lambda k, s, a: ppo.vec.step(k, s, a, env_params), jax.random.PRNGKey(4), ts.state, no_request,
+              repeats=r),
         0,
     )
 
     mb = jax.tree.map(lambda x: x[: cfg.batch_size], batch)
-    grad_fn = jax.value_and_grad(ppo_loss, has_aux=True)
+    grad_fn = jax.jit(lambda p, m: ppo_loss_and_grad(p, ppo.apply, m, cfg, cfg.update_chunk))  # as PPO.update
     pieces["update/network_forward"] = (
         timed(lambda p, o: ppo.apply(p, o), state.params, mb.observation, repeats=r),
         minibatches,
     )
-    pieces["update/loss_value_and_grad"] = (
-        timed(lambda p, m: grad_fn(p, ppo.apply, m, cfg), state.params, mb, repeats=r),
-        minibatches,
-    )
-    (_, _), grads = jax.jit(lambda p, m: grad_fn(p, ppo.apply, m, cfg))(state.params, mb)
+    pieces["update/loss_value_and_grad"] = (timed(grad_fn, state.params, mb, repeats=r), minibatches)
+    _, grads = grad_fn(state.params, mb)
     pieces["update/optimizer"] = (
         timed(lambda g, o, p: ppo.optimizer.update(g, o, p), grads, state.opt_state, state.params, repeats=r),
         minibatches,
@@ -136,19 +139,20 @@ def main() -> None:
         timed(lambda b, q: jax.tree.map(lambda x: jnp.take(x, q, axis=0), b), batch, perm, repeats=r),
         cfg.num_updates_per_batch,
     )
-    from rtmr.train.ppo import compute_gae
-
-    tb = (cfg.unroll_length, cfg.batch_size)
-    z = jnp.zeros(tb)
+    z = jnp.zeros((cfg.unroll_length, cfg.batch_size))
     pieces["update/gae"] = (
-        timed(lambda a, b, c, d, e: compute_gae(a, b, c, d, e, cfg.gae_lambda, cfg.discounting), z, z, z, z, z[0], repeats=r),
+        timed(lambda a, b, c, d, e: compute_gae(a, b, c, d, e, cfg.gae_lambda, cfg.discounting),
+              z, z, z, z, z[0], repeats=r),
         minibatches,
     )
-    update = timed(lambda p, o, b, k: ppo.update(p, o, b, k), state.params, state.opt_state, batch, jax.random.PRNGKey(6), repeats=max(1, r // 2))
-    whole_rollout_one_plan = None
+    whole = max(1, r // 2)
+    update = timed(lambda p, o, b, k: ppo.update(p, o, b, k), state.params, state.opt_state, batch,
+                   jax.random.PRNGKey(6), repeats=whole)
     few = parse_method("fixed-literal-100000").code()
-    whole_rollout_one_plan = timed(lambda s, k: ppo.rollout(s.params, s.env, k, env_params, few), state, jax.random.PRNGKey(1), repeats=max(1, r // 2))
-    whole_rollout = timed(lambda s, k: ppo.rollout(s.params, s.env, k, env_params, code), state, jax.random.PRNGKey(1), repeats=max(1, r // 2))
+    whole_rollout_one_plan = timed(lambda s, k: ppo.rollout(s.params, s.env, k, env_params, few), state,
+                                   jax.random.PRNGKey(1), repeats=whole)
+    whole_rollout = timed(lambda s, k: ppo.rollout(s.params, s.env, k, env_params, code), state,
+                          jax.random.PRNGKey(1), repeats=whole)
 
     per_iteration = {name: t["seconds"] * n for name, (t, n) in pieces.items() if n}
     result = {

@@ -34,10 +34,14 @@ def seeds_per_program(args: list[str]) -> int:
     ``rtmr reproduce --seeds-per-run N``); 1 when not given or not a number."""
     for flag in ("--num-seeds", "--seeds-per-run"):
         for i, arg in enumerate(args):
-            value = args[i + 1] if arg == flag and i + 1 < len(args) else arg.partition("=")[2] if arg.startswith(f"{flag}=") else None
-            if value is not None:
-                try:
-                    return int(value)
-                except ValueError:
-                    return 1
+            if arg == flag and i + 1 < len(args):
+                value = args[i + 1]
+            elif arg.startswith(f"{flag}="):
+                value = arg.partition("=")[2]
+            else:
+                continue
+            try:
+                return int(value)
+            except ValueError:
+                return 1
     return 1

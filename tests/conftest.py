@@ -12,9 +12,11 @@ os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.path.join(tempfile.gettemp
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 # Tests vmap seeds; on XLA:CPU that can wedge Eigen's thread pool (rtmr.xla_flags), so as rtmr's
-# own command line does for such programs, Eigen runs single-threaded here (before JAX starts).
-if "xla_cpu_multi_thread_eigen" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_multi_thread_eigen=false").strip()
+# own command line does for such programs, Eigen runs single-threaded here (before JAX starts; the
+# import comes after the settings above because importing rtmr imports JAX, which reads them).
+from rtmr.xla_flags import single_threaded_eigen  # noqa: E402
+
+single_threaded_eigen()
 
 
 def pytest_collection_modifyitems(config, items):
