@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int, check_number, require
-from rtmr.eval.runs import TRAINED, RunSpec
+from rtmr.eval.runs import TRAINED, RunSpec, Variant
 
 #: A test-only hook: ``OUT``-relative run folder (e.g. ``warehouse/full/seed1``) whose task SIGKILLs
 #: its own worker process once, right after the run's first checkpoint appears.
@@ -286,7 +286,7 @@ def split_block(block: Block, out: Path) -> None:
 
 
 def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, eval_batch: int,
-              deterministic: bool) -> dict[str, Any]:
+              deterministic: bool, variant: Variant = Variant()) -> dict[str, Any]:
     """The Ray task: train (resuming), split and evaluate one block; its output goes to its log.
 
     Returns:
@@ -318,7 +318,8 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
                 if not all((s.folder(root) / TRAINED).exists() for s in block.specs):
                     if not (folder / TRAINED).exists():
                         _kill_after_first_checkpoint(folder, root)
-                        train_spec(block.specs[0], folder, preset, progress=False, num_seeds=len(block.seeds))
+                        train_spec(block.specs[0], folder, preset, progress=False, num_seeds=len(block.seeds),
+                                   variant=variant)
                         trained = True
                     if len(block.seeds) > 1:
                         split_block(block, root)
@@ -439,7 +440,7 @@ def table(runs: list[RunState], elapsed: float):
 
 def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: set[RunSpec], steps: dict,
                preset: str, delay: str, episodes: int, eval_batch: int, deterministic: bool,
-               progress: bool) -> list[RunState]:
+               progress: bool, variant: Variant = Variant()) -> list[RunState]:
     """Train and evaluate ``pending`` as Ray tasks; returns the tasks' final states (failed ones
     carry their log path in ``message``). The caller writes the tables."""
     from rich.console import Console
@@ -470,7 +471,7 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
         task = ray.remote(**placement)(run_block)
         runs = [RunState(b, steps.get(b.specs[0], 0)) for b in blocks]  # per seed; 0: evaluation only
         started = time.time()  # before any task can take its lock (``_poll`` compares)
-        refs = {task.remote(str(out), r.block, preset, delay, episodes, eval_batch, deterministic): r for r in runs}
+        refs = {task.remote(str(out), r.block, preset, delay, episodes, eval_batch, deterministic, variant): r for r in runs}
         console = Console()
         live = Live(table(runs, 0.0), console=console, refresh_per_second=1, transient=False) \
             if progress and console.is_terminal else None

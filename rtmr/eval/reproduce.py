@@ -190,6 +190,8 @@ def reproduce(
     gpus_per_run: float = 0.0,
     seeds_per_run: int = 1,
     max_retries: int = 3,
+    plan_cost: float | None = None,
+    options: tuple[str, ...] = (),
 ) -> None:
     """Train, evaluate and tabulate every method for every seed; resumable.
 
@@ -216,12 +218,18 @@ def reproduce(
         gpus_per_run: with --ray: GPUs each task declares (a fraction shares a GPU).
         seeds_per_run: with --ray: seeds trained together in one vmapped program per task.
         max_retries: with --ray: retries of a task whose worker died (it resumes from its checkpoint).
+        plan_cost: r^p for every run (default: the preset's, 0.01 as the paper's).
+        options: further environment settings for every run as NAME=VALUE, e.g. plan_view=ahead
+            collision_refund=1.0 (``rtmr.make``'s; docs/environments.md). A variant needs its own
+            ``out``: a folder holding runs of another configuration is refused.
     """
     from rtmr.eval.cluster import ray_options
-    from rtmr.eval.runs import evaluate_run, evaluation_path, parse_delay
+    from rtmr.eval.runs import Variant, check_folder, evaluate_run, evaluation_path, parse_delay, spec_config
+    from rtmr.train.environment import build_env
     from rtmr.train.presets import check_preset
 
     check_preset(preset)
+    variant = Variant.parse(plan_cost, options)
     seeds = DEFAULT_SEEDS[preset] if seeds is None else check_int("seeds", seeds, 1)
     parse_delay(delay)
     cluster = ray_options(ray, cpus_per_run, gpus_per_run, seeds_per_run, max_retries)
@@ -235,6 +243,12 @@ def reproduce(
         f"rtmr reproduce --env {env} --preset {preset} --seeds {seeds} --methods {methods} --out {out}")
 
     specs = [RunSpec(e, m, s) for e in env_names for m in method_names for s in seed_list]
+    for e in env_names:  # an unknown or out-of-range setting is refused here, before any training
+        build_env(spec_config(RunSpec(e, method_names[0], first_seed), preset, variant))
+    for spec in specs:
+        check_folder(spec, spec.folder(root), preset, variant)
+    if variant != Variant():
+        print(f"variant: {variant.describe()} in every run")
     deterministic = deterministic_eval(preset)
     pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes, deterministic).exists()]
     if tables_only:
@@ -263,7 +277,7 @@ def reproduce(
 
         trained = {s for s in pending if s not in steps}
         runs = run_on_ray(cluster, root.resolve(), pending, trained, steps, preset, delay, episodes, eval_batch,
-                          deterministic, progress)
+                          deterministic, progress, variant)
         write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
         print(f"tables and figures written under {root}")
         failed = [r.block.label for r in runs if r.state == "failed"]
@@ -277,7 +291,7 @@ def reproduce(
         label = f"[{i}/{len(pending)}] {spec.env} {spec.method} seed {spec.seed}"
         if spec in steps:
             print(f"{label}: training ({steps[spec]:,} steps) in {folder}", flush=True)
-            train_spec(spec, folder, preset, progress)
+            train_spec(spec, folder, preset, progress, variant=variant)
             trained_steps += steps[spec]
             elapsed = time.monotonic() - started
             left = total - trained_steps

@@ -37,15 +37,76 @@ class RunSpec:
         return out / self.env / self.method / f"seed{self.seed}"
 
 
-def train_spec(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1) -> None:
+@dataclass(frozen=True)
+class Variant:
+    """What a reproduction changes in every run's environment against the preset: r^p
+    (``plan_cost``, None: the preset's) and further ``rtmr.make`` settings (``options``, e.g.
+    ``plan_view="ahead"``, ``collision_refund=1.0``), as sorted (name, value) pairs."""
+
+    plan_cost: float | None = None
+    options: tuple[tuple[str, Any], ...] = ()
+
+    @classmethod
+    def parse(cls, plan_cost: float | None, options: list[str] | tuple[str, ...]) -> "Variant":
+        """From the command line's ``--plan-cost`` and ``--options NAME=VALUE ...``."""
+        from rtmr.core.validation import check_number
+        from rtmr.train.config import parse_options
+
+        if plan_cost is not None:
+            check_number("plan_cost", plan_cost, 0.0)
+        return cls(plan_cost, tuple(sorted(parse_options(list(options)).items())))
+
+    def describe(self) -> str:
+        parts = ([f"r^p = {self.plan_cost:g}"] if self.plan_cost is not None else []) + [
+            f"{k}={v!r}" for k, v in self.options]
+        return ", ".join(parts) or "the preset's environment"
+
+
+def spec_config(spec: RunSpec, preset_name: str, variant: Variant = Variant(), num_seeds: int = 1):
+    """The ``TrainConfig`` of ``spec``'s run: the preset for its environment, method and seed, with
+    ``variant``'s environment settings."""
+    import dataclasses
+
+    from rtmr.train.presets import preset
+
+    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
+    env = config.env
+    if variant.plan_cost is not None:
+        env = dataclasses.replace(env, plan_cost=variant.plan_cost)
+    if variant.options:
+        env = dataclasses.replace(env, options={**env.options, **dict(variant.options)})
+    return dataclasses.replace(config, env=env)
+
+
+def check_folder(spec: RunSpec, folder: Path, preset_name: str, variant: Variant) -> None:
+    """Refuse a run folder that holds a run of another configuration than the one ``spec`` asks for
+    (e.g. the same ``--out`` with other ``--options``), before anything is trained or tabulated."""
+    import json
+
+    from rtmr.train.config import config_diff, config_hash, to_json
+
+    path = folder / "config.json"
+    if not path.is_file():
+        return
+    saved = json.loads(path.read_text())
+    config = spec_config(spec, preset_name, variant)
+    if saved.get("config_hash") != config_hash(config):
+        diff = [d for d in config_diff(saved.get("config", {}), to_json(config)) if not d.startswith("preset:")]
+        raise ConfigError(
+            f"out={str(folder.parent.parent.parent)!r} is not allowed: {folder} holds a run of another configuration "
+            f"than {preset_name} with {variant.describe()} asks for ({'; '.join(diff) or 'the hash differs'}); "
+            "use another --out for another variant")
+
+
+def train_spec(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1,
+               variant: Variant = Variant()) -> None:
     """Train (or resume) ``spec``'s run, or with ``num_seeds`` the block of seeds from ``spec.seed``."""
     from rtmr.io import write_json
     from rtmr.train import checkpoint as ckpt
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
-    from rtmr.train.presets import preset
 
-    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
+    config = spec_config(spec, preset_name, variant, num_seeds)
     resume = (folder / "config.json").exists()
     if resume and not ckpt.list_checkpoints(folder / "checkpoints"):
         # Interrupted before its first checkpoint: nothing to resume; keep the logs aside.

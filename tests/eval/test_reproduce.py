@@ -134,3 +134,52 @@ def test_the_number_of_seeds_defaults_to_the_presets(tmp_path, capsys):
         assert f"tables only: {seeds} of {seeds} runs" in capsys.readouterr().out
     reproduce(env="warehouse", preset="paper", seeds=2, methods="full", out=str(tmp_path / "two"), tables_only=True)
     assert "tables only: 2 of 2 runs" in capsys.readouterr().out
+
+
+def test_a_variant_is_checked_before_anything_runs_and_its_folder_refuses_another(tmp_path):
+    from rtmr.eval.reproduce import reproduce
+    from rtmr.eval.runs import Variant, spec_config
+    from rtmr.train.config import config_hash, to_json
+
+    variant = Variant.parse(0.05, ["plan_view=ahead", "collision_refund=1.0"])
+    assert variant == Variant(0.05, (("collision_refund", 1.0), ("plan_view", "ahead")))
+    config = spec_config(RunSpec("warehouse", "freeze", 0), "smoke", variant)
+    assert config.env.plan_cost == 0.05 and config.env.options == {"plan_view": "ahead", "collision_refund": 1.0}
+    assert spec_config(RunSpec("warehouse", "freeze", 0), "smoke").env.options == {}
+    with pytest.raises(ConfigError, match="no setting bogus"):
+        reproduce(env="warehouse", preset="smoke", methods="freeze", out=str(tmp_path / "x"), options=("bogus=1",))
+    with pytest.raises(ConfigError, match="plan_view"):
+        reproduce(env="warehouse", preset="smoke", methods="freeze", out=str(tmp_path / "x"),
+                  options=("plan_view=sideways",))
+    assert not (tmp_path / "x").exists()
+
+    # A folder that holds the preset's run refuses the variant (and the other way round).
+    out = tmp_path / "repro"
+    folder = RunSpec("warehouse", "freeze", 0).folder(out)
+    folder.mkdir(parents=True)
+    plain = spec_config(RunSpec("warehouse", "freeze", 0), "smoke")
+    (folder / "config.json").write_text(json.dumps({"config_hash": config_hash(plain), "config": to_json(plain)}))
+    with pytest.raises(ConfigError, match=r"plan_view: None -> 'ahead'.*another --out"):
+        reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out),
+                  options=("plan_view=ahead",), tables_only=True)
+    with pytest.raises(ConfigError, match="plan_cost: 0.01 -> 0.05"):
+        reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), plan_cost=0.05,
+                  tables_only=True)
+    reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), tables_only=True)
+
+
+@pytest.mark.slow
+def test_a_variant_reproduction_trains_and_evaluates_with_its_settings(tmp_path):
+    out = tmp_path / "ahead"
+    args = ["reproduce", "--env", "warehouse", "--preset", "smoke", "--seeds", "1", "--methods", "freeze",
+            "--out", str(out), "--no-progress"]
+    result = rtmr_cli(*args, "--plan-cost", "0.05", "--options", "plan_view=ahead")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "variant: r^p = 0.05, plan_view='ahead'" in result.stdout
+    env = json.loads((out / "warehouse" / "freeze" / "seed0" / "config.json").read_text())["config"]["env"]
+    assert env["plan_cost"] == 0.05 and env["options"] == {"plan_view": "ahead"}
+    assert evaluation_path(out / "warehouse" / "freeze" / "seed0", "20", 16).exists()
+    refused = rtmr_cli(*args)
+    assert refused.returncode == 2 and "another --out" in refused.stderr
+    again = rtmr_cli(*args, "--plan-cost", "0.05", "--options", "plan_view=ahead")
+    assert again.returncode == 0 and "1 already evaluated, 0 to train" in again.stdout
