@@ -106,7 +106,8 @@ def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> 
 
 def metric_panels(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> tuple[list[str], list[dict]]:
     """What ``rtmr.viz.plots.plot_metrics`` draws for one table: the methods in row order and, per
-    column, our means and 95% half-widths over seeds (scaled) and the paper's (None where absent)."""
+    column, our means and 95% half-widths over seeds (scaled; None for a method with one seed,
+    which has no interval) and the paper's (None where absent)."""
     methods = method_order(list(results))
     panels = []
     for col, (key, title, scale, unit) in enumerate(COLUMNS):
@@ -116,7 +117,7 @@ def metric_panels(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]
             "title": title,
             "unit": unit,
             "means": [e.mean * scale for e in est],
-            "half_widths": [0.0 if math.isnan(e.half_width) else e.half_width * scale for e in est],
+            "half_widths": [None if math.isnan(e.half_width) else e.half_width * scale for e in est],
             "paper_means": [p[2 * col] if p else None for p in paper],
             "paper_half_widths": [p[2 * col + 1] if p else None for p in paper],
         })

@@ -24,12 +24,14 @@ def _pyplot():
 def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, title: str) -> None:
     """Bar charts, one panel per metric: our means with 95% intervals per method, the paper's as
     black diamonds with their own intervals. A bar at the axis' end (0 or 100 %) carries its value,
-    so a clipped bar cannot pass for a missing one.
+    so a clipped bar cannot pass for a missing one. A method with one seed has no interval: its bar
+    has no error bar (not a zero-width one) and is hatched, and the legend says so.
 
     Args:
         methods: method names in row order.
         panels: per metric, {"title", "unit" ("%" or ""), "means", "half_widths", "paper_means",
-            "paper_half_widths"} (lists over ``methods``; None where the paper has no value), as
+            "paper_half_widths"} (lists over ``methods``; a half-width None where a method has one
+            seed, a paper value None where the paper has none), as
             ``rtmr.eval.tables.metric_panels`` makes them.
         path: the PNG to write.
         title: the figure's title.
@@ -40,7 +42,16 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
     labels = [method_label(m).replace(" While ", "\nwhile ").replace("Fixed Frequency ", "Fixed ") for m in methods]
     for ax, panel in zip(np.atleast_1d(axes), panels):
         colors = ["tab:green" if m == "full" else "tab:gray" for m in methods]
-        ax.bar(x, panel["means"], yerr=panel["half_widths"], color=colors, capsize=4, label="rtmr (this run)")
+        widths = panel["half_widths"]
+        single = [w is None for w in widths]
+        bars = ax.bar(x, panel["means"], color=colors)
+        for bar, one in zip(bars, single):
+            if one:
+                bar.set_hatch("//")
+        ex = [i for i, s in enumerate(single) if not s]
+        if ex:
+            ax.errorbar(ex, [panel["means"][i] for i in ex], yerr=[widths[i] for i in ex], fmt="none",
+                        ecolor="black", elinewidth=1, capsize=4)
         px = [i for i, p in enumerate(panel["paper_means"]) if p is not None]
         if px:
             ax.errorbar(px, [panel["paper_means"][i] for i in px], yerr=[panel["paper_half_widths"][i] for i in px],
@@ -57,10 +68,16 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
         ax.set_xticks(x, labels, rotation=60, ha="right", fontsize=8)
         ax.set_title(panel["title"])
         ax.grid(axis="y", alpha=0.3)
+    from matplotlib.patches import Patch
+
+    ours = [Patch(color="tab:gray", label="rtmr (this run): mean, 95% interval over seeds")]
+    if any(w is None for panel in panels for w in panel["half_widths"]):
+        ours.append(Patch(facecolor="tab:gray", hatch="//", label="one seed: no interval"))
     handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
-    fig.legend(handles, legend, fontsize=8, loc="upper right")
+    fig.legend(ours + handles, [h.get_label() for h in ours] + legend, fontsize=8, loc="upper center",
+               ncol=len(ours) + len(handles), bbox_to_anchor=(0.5, 0.95))
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.9))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

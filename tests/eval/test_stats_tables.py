@@ -56,3 +56,42 @@ def test_csv_table():
     assert lines[0].startswith("env,method,seeds,success_rate_mean,success_rate_ci95")
     assert lines[1].startswith("evade,freeze,2,50.0000,0.0000,50.0000,0.0000,1.0000,0.0000,74.03,2.13")
     assert lines[2].startswith("evade,full,2,85.0000,63.5310")
+
+
+def test_metric_panels_give_no_interval_for_one_seed_and_the_figure_draws_none(tmp_path):
+    from matplotlib import pyplot as plt
+
+    from rtmr.eval.tables import metric_panels
+    from rtmr.viz import plots
+
+    one = {"success_rate": 0.5, "collision_rate": 0.3, "timeout_rate": 0.2, "plans_per_episode": 2.0}
+    results = {"full": [{**one, "success_rate": 0.6}, {**one, "success_rate": 0.8}], "freeze": [one]}
+    methods, panels = metric_panels("warehouse", results)
+    assert methods == ["freeze", "full"]
+    success = panels[0]
+    assert success["half_widths"][0] is None  # one seed: no interval, not a zero-width one
+    assert success["half_widths"][1] == pytest.approx(stats.t.ppf(0.975, 1) * np.std([60, 80], ddof=1) / math.sqrt(2))
+
+    drawn = {}
+    savefig = plt.Figure.savefig
+
+    def keep(fig, *args, **kwargs):  # look at the figure as it is written
+        drawn["fig"] = fig
+        savefig(fig, *args, **kwargs)
+
+    plt.Figure.savefig = keep
+    try:
+        plots.plot_metrics(methods, panels, str(tmp_path / "m.png"), "t")
+    finally:
+        plt.Figure.savefig = savefig
+    fig = drawn["fig"]
+    ax = fig.axes[0]
+    hatched = [bar.get_hatch() for bar in ax.patches[:2]]
+    assert hatched == ["//", None]
+    bars = [c for c in ax.containers if hasattr(c, "has_yerr") and c.has_yerr]
+    (errorbar,) = [c for c in bars if c.get_label() != "paper"]
+    segments = errorbar.lines[2][0].get_segments()
+    assert len(segments) == 1 and segments[0][:, 0].tolist() == [1.0, 1.0]  # only full's bar has one
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "one seed: no interval" in labels
+    assert (tmp_path / "m.png").stat().st_size > 5_000
