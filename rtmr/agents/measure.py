@@ -2,6 +2,10 @@
 
 Runs ``episodes`` environments side by side until each one's first episode has ended
 (``rtmr.core.vector.run_first_episodes``), so every episode counts once and none is cut short.
+
+``stay`` never moves and never plans: with ``--horizon 20`` its collision rate is the chance that an
+agent standing where an episode starts is hit within 20 steps, as it would be while it waits for
+a plan at δ = 20 (how dangerous waiting is in a world: ``docs/environments.md``).
 """
 
 from __future__ import annotations
@@ -12,21 +16,30 @@ from typing import Any
 
 import jax
 
-POLICIES = ("random", "heuristic")
+from rtmr.core.validation import ConfigError
+from rtmr.train.config import parse_options
+
+POLICIES = ("random", "heuristic", "stay")
 
 
 def policy_fn(name: str, env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
     """A batched policy ``(keys [B], states, observations) -> [B] int32`` for ``name``."""
+    import jax.numpy as jnp
+
     from rtmr.agents.scripted import heuristic_policy, random_policy
+    from rtmr.core.interface import STAY
 
     if name == "random":
         return jax.vmap(lambda key, state, obs: random_policy(key, env.num_actions))
     if name == "heuristic":
         return jax.vmap(lambda key, state, obs: heuristic_policy(key, state, env.n_control))
-    raise ValueError(f"policy={name!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
+    if name == "stay":
+        return lambda keys, states, obs: jnp.full(keys.shape[:1], STAY, jnp.int32)
+    raise ConfigError(f"policy={name!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
 
 
-def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 512, delay: int = 2, seed: int = 0) -> dict:
+def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 512, delay: int = 2, seed: int = 0,
+            horizon: int | None = None, options: tuple[str, ...] = ()) -> dict:
     """Run ``episodes`` episodes of a scripted policy and print the mean metrics as JSON.
 
     Args:
@@ -35,12 +48,17 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
         episodes: number of episodes (one per parallel environment).
         delay: planning delay δ in steps.
         seed: random seed.
+        horizon: episode length limit (default: the environment's).
+        options: further ``rtmr.make`` settings as NAME=VALUE, e.g. robot_routes=floor.
     """
     import rtmr
 
     from rtmr.core.vector import run_first_episodes
 
-    rt_env, params = rtmr.make(env, delay=delay)
+    if policy not in POLICIES:  # refused before anything is built
+        raise ConfigError(f"policy={policy!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
+    settings = parse_options(list(options)) | ({} if horizon is None else {"horizon": horizon})
+    rt_env, params = rtmr.make(env, delay=delay, **settings)
     horizon = int(params.env.horizon)
     fn = policy_fn(policy, rt_env)
     act = lambda key, states, obs: fn(jax.random.split(key, episodes), states, obs)  # noqa: E731
@@ -52,6 +70,8 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
         "policy": policy,
         "delay": delay,
         "episodes": episodes,
+        "horizon": horizon,
+        "options": parse_options(list(options)),
         **{k: round(float(v.mean()), 4) for k, v in out.items()},
     }
     print(json.dumps(result))
@@ -61,4 +81,7 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
 if __name__ == "__main__":
     import tyro
 
-    tyro.cli(measure)
+    try:
+        tyro.cli(measure)
+    except ConfigError as err:
+        raise SystemExit(f"rtmr.agents.measure: error: {err}") from None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import rtmr
 from rtmr.agents.measure import policy_fn
@@ -57,3 +58,17 @@ def test_heuristic_beats_random_at_delay_2():
     random_success, heuristic_success = out["success"][:b].mean(), out["success"][b:].mean()
     assert heuristic_success >= random_success + 0.2
     assert 1.0 <= out["plans_requested"][b:].mean() <= 20
+
+
+def test_stay_measures_how_often_a_waiting_agent_is_hit():
+    from rtmr.agents.measure import measure
+    from rtmr.core.validation import ConfigError
+
+    quiet = measure(env="warehouse", policy="stay", episodes=32, delay=20, horizon=20, options=("num_obstacles=0",))
+    assert quiet["collision"] == 0.0 and quiet["timeout"] == 1.0 and quiet["length"] == 20.0
+    assert quiet["plans_requested"] == 0.0 and quiet["options"] == {"num_obstacles": 0}
+    # 20 robots on the open floor: some agents standing where they start are reached within 100 steps
+    busy = measure(env="warehouse", policy="stay", episodes=128, delay=20, horizon=100, options=("robot_routes='floor'",))
+    assert 0.05 < busy["collision"] < 1.0 and busy["success"] == 0.0
+    with pytest.raises(ConfigError, match="policy='dance'"):
+        measure(env="warehouse", policy="dance", episodes=4)

@@ -120,8 +120,10 @@ def test_robot_picks_a_new_station_on_arrival_and_keeps_moving():
     assert int(obstacles.destination[0]) == 0
 
 
-def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
-    env, params = warehouse
+@pytest.mark.parametrize("routes", ["lanes", "floor"])
+def test_robots_stay_on_their_roads_and_move_one_unit_every_step(routes, warehouse):
+    env = warehouse[0] if routes == "lanes" else Warehouse(robot_routes=routes)
+    params = env.default_params()
     move = jax.jit(jax.vmap(env.move_obstacles, in_axes=(0, 0, None)))
     init = jax.jit(jax.vmap(env.init, in_axes=(0, None)))
     b = 16
@@ -129,6 +131,8 @@ def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
     roads = env.floor.roads
     robot_free = geometry.footprint_free(geometry.unit_walls(env.walls), geometry.box_footprint(2))
     arrivals = 0
+    lanes = floor_lib.default_floor().roads
+    visited = np.zeros_like(roads)
     for t in range(400):
         new = move(jax.random.split(jax.random.key(100 + t), b), obstacles, params)
         p = np.asarray(new.position)
@@ -137,8 +141,38 @@ def test_robots_stay_on_lanes_and_move_one_unit_every_step(warehouse):
         step = np.abs(p - np.asarray(obstacles.position)).sum(-1)
         assert (step == 1).all(), "robots move continuously, 1 unit per step"
         arrivals += int((np.asarray(new.destination) != np.asarray(obstacles.destination)).sum())
+        visited[p[..., 1], p[..., 0]] = True
         obstacles = new
     assert arrivals > 0
+    off_lanes = (visited & ~lanes).sum() / visited.sum()
+    if routes == "lanes":
+        assert off_lanes == 0
+    else:  # they drive all over the floor, into what is out of every robot's way on the lanes floor
+        assert off_lanes > 0.5, off_lanes
+        assert (visited & floor_lib.out_of_the_way(floor_lib.default_floor())).sum() > 500
+
+
+def test_the_lanes_leave_safe_floor_beside_them_and_the_open_floor_none():
+    lanes, open_floor = floor_lib.default_floor(), floor_lib.open_floor()
+    assert (open_floor.walls == lanes.walls).all()
+    agent = geometry.footprint_free(geometry.unit_walls(lanes.walls), geometry.box_footprint(2))
+    safe = floor_lib.out_of_the_way(lanes)
+    assert 0.4 < safe.sum() / agent.sum() < 0.5
+    assert not floor_lib.out_of_the_way(open_floor).any()
+    # a safe position is at least 4 units from every lane position (overlap is strict), a touched one closer
+    ys, xs = np.nonzero(lanes.roads)
+    # on a lane, in a wall, on another lane, 5 units left of the lane x = 10, then 3 and 4 units right of it
+    points = [(10, 60), (3, 3), (40, 100), (5, 40), (13, 40), (14, 40)]
+    assert [bool(safe[y, x]) for x, y in points] == [False, False, False, True, False, True]
+    for x, y in points:
+        near = (np.maximum(np.abs(xs - x), np.abs(ys - y)) < 4).any()
+        assert bool(safe[y, x]) == (bool(agent[y, x]) and not near)
+    # the open floor's robots may stand wherever they fit, stations on the 8-unit lattice
+    robot = geometry.footprint_free(geometry.unit_walls(lanes.walls), geometry.box_footprint(2))
+    assert (open_floor.roads == robot).all()
+    assert (open_floor.stations % 8 == 0).all() and len(open_floor.stations) > 200
+    with pytest.raises(ConfigError, match="robot_routes"):
+        Warehouse(robot_routes="aisles")
 
 
 def test_invariants_over_random_episodes(warehouse):

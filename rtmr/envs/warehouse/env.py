@@ -3,8 +3,9 @@
 Observation: [N, N, 5] uint8 egocentric image (obstacles, previous obstacles, goal, walls, plan).
 Action: the five controls (Up, Down, Right, Left, Stay), 2 units per step.
 Walls: shelves in rows and aisles plus the boundary (``rtmr.envs.warehouse.layout``).
-Obstacles: K agent-sized robots driving continuously between stations along the aisle lanes,
-1 unit per step, never through shelves (``rtmr.envs.warehouse.robots``).
+Obstacles: K agent-sized robots driving continuously between stations, 1 unit per step, never
+through shelves (``rtmr.envs.warehouse.robots``): along the aisles' centre lanes (``robot_routes=
+"lanes"``, the default) or anywhere on the floor (``"floor"``).
 Goal: moves in random bursts of 10-20 steps (Table 4).
 Reward, termination and truncation: ``rtmr.envs.gridworld.env``; planner: ``rtmr.envs.gridworld.lattice``;
 start states: ``rtmr.envs.gridworld.generator`` and this package's ``generator``; settings: ``WarehouseConfig``.
@@ -19,12 +20,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from rtmr.core.interface import MOVES
+from rtmr.core.validation import require
 from rtmr.envs.gridworld import geometry
 from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState
 from rtmr.envs.warehouse import layout as floor_lib
 from rtmr.envs.warehouse.generator import robot_starts
 from rtmr.envs.warehouse.robots import Robots, robots_step
+
+#: Where the default floor's robots drive (``Warehouse(robot_routes=...)``).
+ROBOT_ROUTES = ("lanes", "floor")
 
 WarehouseParams = GridWorldParams
 WarehouseState = GridWorldState
@@ -53,6 +58,7 @@ class Warehouse(GridWorld):
         plan_resolution: int = 2,
         start_candidates: int = 64,
         plan_view: str = "line",
+        robot_routes: str = "lanes",
     ):
         """
         Args:
@@ -62,9 +68,15 @@ class Warehouse(GridWorld):
                 free robot centres on an 8-unit lattice). Ignored by the default floor.
             num_obstacles: K robots.
             view_size, plan_capacity, plan_resolution, start_candidates, plan_view: see ``GridWorld``.
+            robot_routes: where the default floor's robots drive: ``"lanes"``, the aisles' centre
+                lines (62 stations on them), or ``"floor"``, shortest routes between stations all
+                over the floor (``layout.open_floor``). A custom ``layout``'s robots always drive
+                wherever they fit.
         """
+        require(robot_routes in ROBOT_ROUTES, "robot_routes", robot_routes, f"one of {', '.join(ROBOT_ROUTES)}")
+        self.robot_routes = robot_routes
         if layout is None:
-            floor = floor_lib.default_floor()
+            floor = floor_lib.default_floor() if robot_routes == "lanes" else floor_lib.open_floor()
         else:
             floor = floor_lib.custom_floor(geometry.parse_layout(layout), stations)
         floor_lib.check_floor(floor, num_obstacles)

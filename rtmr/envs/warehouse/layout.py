@@ -8,7 +8,10 @@ lane segment between two crossings (62 in all). A lane leaves 6 or 7 units of fl
 side of a robot, so the agent can pass a robot with a margin of 2 units.
 
 For a custom layout (a test map) the robots may drive anywhere their square fits, and the
-stations default to the free robot centres on an 8-unit lattice.
+stations default to the free robot centres on an 8-unit lattice. ``open_floor`` is the default
+floor's shelves with robots of that kind: they drive between stations all over the floor (every
+free robot centre on the 8-unit lattice), not along the aisles' centre lines, so no part of the
+floor is out of their way (``Warehouse(robot_routes="floor")``).
 
 Routes: for every station, a breadth-first search over the lane graph gives each lane position
 the set of moves that lead along a shortest route to that station (``route_moves``).
@@ -75,6 +78,11 @@ def default_floor() -> Floor:
     return Floor(walls=walls, roads=roads, stations=np.array(stations, np.int32))
 
 
+def open_floor() -> Floor:
+    """The default floor's shelves and boundary, with roads wherever a robot fits (the whole floor)."""
+    return custom_floor(default_floor().walls, None)
+
+
 def _rows_mask(cells: int) -> np.ndarray:
     """[cells, 1] bool, the y cells covered by the shelf rows."""
     mask = np.zeros((cells, 1), bool)
@@ -93,6 +101,18 @@ def custom_floor(walls: np.ndarray, stations: tuple[tuple[int, int], ...] | None
     else:
         points = np.asarray(stations, np.int32).reshape(-1, 2)
     return Floor(walls=walls, roads=roads, stations=points)
+
+
+def out_of_the_way(floor: Floor) -> np.ndarray:
+    """[H + 1, W + 1] bool: the agent centres (clear of walls) that no robot can ever touch, being
+    more than ``AGENT_HALF + ROBOT_HALF - 1`` units (Chebyshev) from every road; an agent waiting
+    there for a plan is safe from the robots. About 45 % of the default floor, none of the open floor."""
+    import scipy.ndimage
+
+    reach = geometry.AGENT_HALF + ROBOT_HALF - 1  # overlap is strict: centres 4 apart only touch
+    touched = scipy.ndimage.maximum_filter(floor.roads, size=2 * reach + 1, mode="constant", cval=False)
+    agent = geometry.footprint_free(geometry.unit_walls(floor.walls), geometry.box_footprint(geometry.AGENT_HALF))
+    return agent & ~touched
 
 
 def check_floor(floor: Floor, num_robots: int) -> None:
