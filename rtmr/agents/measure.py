@@ -16,26 +16,17 @@ from typing import Any
 
 import jax
 
+from rtmr.agents.scripted import SCRIPTED
 from rtmr.core.validation import ConfigError
 from rtmr.train.config import parse_options
 
-POLICIES = ("random", "heuristic", "stay")
-
 
 def policy_fn(name: str, env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
-    """A batched policy ``(keys [B], states, observations) -> [B] int32`` for ``name``."""
-    import jax.numpy as jnp
+    """A batched policy ``(keys [B], states, observations) -> [B] int32`` for ``name``
+    (``rtmr.agents.scripted.SCRIPTED``)."""
+    from rtmr.agents.scripted import scripted_policy
 
-    from rtmr.agents.scripted import heuristic_policy, random_policy
-    from rtmr.core.interface import STAY
-
-    if name == "random":
-        return jax.vmap(lambda key, state, obs: random_policy(key, env.num_actions))
-    if name == "heuristic":
-        return jax.vmap(lambda key, state, obs: heuristic_policy(key, state, env.n_control))
-    if name == "stay":
-        return lambda keys, states, obs: jnp.full(keys.shape[:1], STAY, jnp.int32)
-    raise ConfigError(f"policy={name!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
+    return jax.vmap(scripted_policy(name, env))
 
 
 def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 512, delay: int = 2, seed: int = 0,
@@ -44,7 +35,7 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
 
     Args:
         env: registered environment name (``warehouse``, ``evade``, ...).
-        policy: ``random`` or ``heuristic``.
+        policy: ``random``, ``heuristic`` or ``stay`` (``rtmr.agents.scripted.scripted_policy``).
         episodes: number of episodes (one per parallel environment).
         delay: planning delay δ in steps.
         seed: random seed.
@@ -53,10 +44,11 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
     """
     import rtmr
 
+    from rtmr.agents.scripted import scripted_policy
     from rtmr.core.vector import run_first_episodes
 
-    if policy not in POLICIES:  # refused before anything is built
-        raise ConfigError(f"policy={policy!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
+    if policy not in SCRIPTED:
+        scripted_policy(policy, None)  # refuses it, naming the policies, before anything is built
     settings = parse_options(list(options)) | ({} if horizon is None else {"horizon": horizon})
     rt_env, params = rtmr.make(env, delay=delay, **settings)
     horizon = int(params.env.horizon)

@@ -6,6 +6,8 @@ observation, returning a joint action ``a = a^c + n_control * a^p``; ``jax.vmap`
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import jax
 import jax.numpy as jnp
 
@@ -98,3 +100,23 @@ def heuristic_policy(
     request = ~waiting & (plan.is_empty | finished | stale)
     control = jnp.where(waiting, STAY, follow_plan_control(plan, position, reach))
     return (control + n_control * request).astype(jnp.int32)
+
+
+#: The scripted policies by name (``scripted_policy``), for ``rtmr render`` and ``rtmr.agents.measure``.
+SCRIPTED = ("random", "heuristic", "stay")
+
+
+def scripted_policy(name: str, env) -> Callable[[jax.Array, RealTimeState, jax.Array], jax.Array]:
+    """The scripted policy ``name`` of ``SCRIPTED`` for the real-time ``env``, as ``(key, state,
+    observation) -> action`` for one unbatched environment (``jax.vmap`` it for a batch):
+    ``random`` joint actions, the ``heuristic`` planning agent, or ``stay``, which never moves
+    and never plans (how often a waiting agent is hit: ``rtmr.agents.measure``)."""
+    from rtmr.core.validation import ConfigError
+
+    if name == "random":
+        return lambda key, state, observation: random_policy(key, env.num_actions)
+    if name == "heuristic":
+        return lambda key, state, observation: heuristic_policy(key, state, env.n_control)
+    if name == "stay":
+        return lambda key, state, observation: jnp.int32(STAY)
+    raise ConfigError(f"policy={name!r} is not allowed: policy must be one of {', '.join(SCRIPTED)}")

@@ -6,9 +6,6 @@ from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int
 
-POLICIES = ("random", "heuristic")
-
-
 def checkpoint_policy(path: str) -> Any:
     """The trained policy of a run folder or checkpoint, with its method applied, as
     ``(key, state, observation) -> action`` for one unbatched environment (deterministic)."""
@@ -25,17 +22,6 @@ def checkpoint_policy(path: str) -> Any:
     return one
 
 
-def scripted_policy(name: str, env: Any) -> Any:
-    """``random`` or ``heuristic`` as ``(key, state, observation) -> action``."""
-    from rtmr.agents.scripted import heuristic_policy, random_policy
-
-    if name == "random":
-        return lambda key, state, observation: random_policy(key, env.num_actions)
-    if name == "heuristic":
-        return lambda key, state, observation: heuristic_policy(key, state, env.n_control)
-    raise ConfigError(f"policy={name!r} is not allowed: policy must be one of {', '.join(POLICIES)}")
-
-
 def render(
     env: str = "warehouse",
     policy: str = "heuristic",
@@ -44,18 +30,21 @@ def render(
     delay: int = 2,
     steps: int = 500,
     checkpoint: str | None = None,
+    options: tuple[str, ...] = (),
 ) -> None:
     """Render one episode of a policy: a GIF of every step, or with a ``.png`` out its last frame.
 
     Args:
         env: environment name (warehouse, evade; any registered gridworld).
-        policy: random or heuristic (ignored when a checkpoint is given).
+        policy: random, heuristic or stay (``rtmr.agents.scripted``; ignored when a checkpoint is given).
         out: output file, ``.gif`` for the episode, ``.png`` for one frame (the last one drawn).
         seed: random seed of the episode.
         delay: planning delay δ in steps.
         steps: most steps to run; the episode may end sooner.
         checkpoint: a run folder or checkpoint file whose trained policy (with its method) to render
             instead of a scripted one; the environment is then the run's own.
+        options: further environment settings as NAME=VALUE for a scripted policy, e.g.
+            robot_routes=floor (``rtmr.make``'s; a checkpoint's run brings its own).
     """
     import jax
 
@@ -66,13 +55,18 @@ def render(
     check_int("steps", steps, 0)
     if not out.lower().endswith((".gif", ".png")):
         raise ConfigError(f"out={out!r} is not allowed: out must end in .gif or .png")
+    if checkpoint is not None and options:
+        raise ConfigError(f"options={list(options)} is not allowed with checkpoint: the run's environment is its own")
     if checkpoint is not None:
         from rtmr.train.policy import make_env
 
         rt_env, params = make_env(checkpoint, delay=delay)  # the environment the run trained on
         fn = checkpoint_policy(checkpoint)
     else:
-        rt_env, params = rtmr.make(env, delay=delay)
+        from rtmr.agents.scripted import scripted_policy
+        from rtmr.train.config import parse_options
+
+        rt_env, params = rtmr.make(env, delay=delay, **parse_options(list(options)))
         fn = scripted_policy(policy, rt_env)
     name = "checkpoint" if checkpoint is not None else policy
     title = f"{rt_env.env.name} / {name}"

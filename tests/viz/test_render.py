@@ -8,6 +8,7 @@ import pytest
 from PIL import Image
 
 import rtmr
+from rtmr.agents.scripted import scripted_policy
 from rtmr.core.validation import ConfigError
 from rtmr.core.vector import record_episode
 from rtmr.viz import commands, viewer
@@ -16,7 +17,7 @@ from rtmr.viz import commands, viewer
 @pytest.fixture(scope="module")
 def episode():
     env, params = rtmr.make("Warehouse-v0", delay=2)
-    policy = commands.scripted_policy("heuristic", env)
+    policy = scripted_policy("heuristic", env)
     history = record_episode(env, params, policy, jax.random.key(0), steps=6)
     return env, params, history
 
@@ -60,6 +61,13 @@ def test_render_command(tmp_path, capsys):
     png = tmp_path / "evade.png"
     commands.render(env="evade", policy="heuristic", out=str(png), steps=2)
     assert png.exists() and "wrote" in capsys.readouterr().out
+    still = tmp_path / "still.gif"  # the stay policy, with an environment setting
+    commands.render(env="warehouse", policy="stay", out=str(still), steps=4, options=("num_obstacles=0",))
+    with Image.open(still) as im:
+        assert im.n_frames == 5
+    env, params = rtmr.make("warehouse", delay=2, num_obstacles=0)
+    states = [s for s, _ in record_episode(env, params, scripted_policy("stay", env), jax.random.key(0), 4)]
+    assert all((s.env_state.agent == states[0].env_state.agent).all() and s.plan.is_empty for s in states)
 
 
 def test_render_refuses_what_it_cannot_do(tmp_path):
@@ -69,3 +77,7 @@ def test_render_refuses_what_it_cannot_do(tmp_path):
         commands.render(out=str(tmp_path / "x.mp4"), steps=1)
     with pytest.raises(ConfigError, match="no checkpoint found"):
         commands.render(checkpoint=str(tmp_path / "no_run"), out=str(tmp_path / "x.gif"), steps=1)
+    with pytest.raises(ConfigError, match="options=.*checkpoint"):
+        commands.render(checkpoint=str(tmp_path / "no_run"), out=str(tmp_path / "x.gif"), options=("view_size=16",))
+    with pytest.raises(ConfigError, match="no setting bogus"):
+        commands.render(out=str(tmp_path / "x.gif"), steps=1, options=("bogus=1",))
