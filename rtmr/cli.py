@@ -20,6 +20,7 @@ SUBCOMMANDS = {
     "train": "rtmr.train.commands:train",
     "evaluate": "rtmr.eval.commands:evaluate",
     "reproduce": "rtmr.eval.commands:reproduce",
+    "compare": "rtmr.eval.compare:compare",
     "analyze": "rtmr.eval.analyze:analyze",
 }
 

@@ -9,7 +9,7 @@ def run(*args):
 def test_help_lists_every_subcommand():
     out = run("--help")
     assert out.returncode == 0
-    for name in ("demo", "render", "train", "evaluate", "reproduce"):
+    for name in ("demo", "render", "train", "evaluate", "reproduce", "compare", "analyze"):
         assert name in out.stdout
 
 
@@ -38,6 +38,8 @@ import pytest
         (("render", "--env", "nope"), "nope"),
         (("reproduce", "--methods", "bogus", "--out", "OUT"), "bogus"),
         (("train", "--env", "warehouse", "--num-envs", "0", "--out", "OUT"), "num_envs=0"),
+        (("compare", "RUN", "--against", "full", "--out", "OUT"), "no warehouse/ runs"),
+        (("render", "--options", "bogus=1", "--out", "OUT.gif"), "bogus"),
     ],
 )
 def test_every_subcommand_reports_a_bad_value_by_name_with_exit_2_and_writes_nothing(tmp_path, args, named):

@@ -1,0 +1,174 @@
+"""Paired comparisons of evaluated runs: ``rtmr compare``.
+
+Two reproductions of the same methods and seeds (``rtmr reproduce --out A`` and ``--out B``, e.g.
+two values of an environment setting), or the methods of one reproduction against one of them,
+compared seed by seed on the same evaluation episodes (the protocol draws them from the seed, so
+seed k of either run meets the same start states). For every metric: both means, the mean of the
+per-seed differences with its 95 % Student-t half-width, and whether the interval leaves out 0
+(the difference is beyond the noise of those seeds) or not.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+
+from rtmr.core.validation import ConfigError
+from rtmr.eval.stats import mean_ci
+
+#: (summary key, column title, scale): what is compared, in the tables' units.
+METRICS = (
+    ("success_rate", "success %", 100.0),
+    ("collision_rate", "collision %", 100.0),
+    ("timeout_rate", "time-out %", 100.0),
+    ("plans_per_episode", "plans / episode", 1.0),
+)
+
+
+@dataclass(frozen=True)
+class Paired:
+    """One metric of one pair: ``base`` and ``other`` over the seeds both have, and other − base."""
+
+    metric: str
+    seeds: tuple[int, ...]
+    base: float
+    other: float
+    difference: float
+    half_width: float  # nan with one seed
+
+    @property
+    def beyond_noise(self) -> bool | None:
+        """Whether the 95 % interval of the difference leaves out 0 (None: one seed, no interval)."""
+        if math.isnan(self.half_width):
+            return None
+        return abs(self.difference) > self.half_width
+
+
+def per_seed(folder: Path, env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
+    """{seed: summary} of ``folder/env/method/seed*`` evaluated at (δ, episodes, mode)."""
+    from rtmr.eval.runs import evaluation_path
+
+    out = {}
+    for run in sorted((folder / env / method).glob("seed*")):
+        path = evaluation_path(run, delay, episodes, deterministic)
+        if path.exists():
+            for s in json.loads(path.read_text())["seeds"]:
+                out[int(s["seed"])] = s["summary"]
+    return out
+
+
+def pair(base: dict[int, dict], other: dict[int, dict], metric: str, scale: float = 1.0) -> Paired | None:
+    """``metric`` of the seeds in both ``base`` and ``other`` (None if they share none)."""
+    seeds = sorted(set(base) & set(other))
+    if not seeds:
+        return None
+    a = [base[s][metric] * scale for s in seeds]
+    b = [other[s][metric] * scale for s in seeds]
+    diff = mean_ci([y - x for x, y in zip(a, b)])
+    return Paired(metric, tuple(seeds), sum(a) / len(a), sum(b) / len(b), diff.mean, diff.half_width)
+
+
+def _cell(p: Paired, scale: float) -> str:
+    digits = 1 if scale == 100.0 else 2
+    change = f"{round(p.difference, digits) + 0.0:+.{digits}f}"  # + 0.0: no "-0.0"
+    if p.beyond_noise is None:
+        return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({change}, one seed)"
+    mark = "**" if p.beyond_noise else ""
+    return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({mark}{change} ± {p.half_width:.{digits}f}{mark})"
+
+
+def compare(
+    base: Annotated[str, tyro.conf.Positional, tyro.conf.arg(metavar="BASE")],
+    other: Annotated[str | None, tyro.conf.Positional, tyro.conf.arg(metavar="[OTHER]")] = None,
+    against: str | None = None,
+    env: str = "warehouse",
+    methods: str = "all",
+    delay: str = "20",
+    episodes: int = 2048,
+    stochastic: bool = False,
+    out: str | None = None,
+) -> list[tuple[str, list[Paired]]]:
+    """Compare evaluated runs seed by seed: two reproductions (BASE OTHER), or each method of one
+    reproduction against one of its methods (BASE --against METHOD).
+
+    Args:
+        base: a reproduction's output folder (``rtmr reproduce --out``).
+        other: a second reproduction of the same methods and seeds; each cell is BASE → OTHER.
+        against: instead of OTHER, a method of BASE; each cell is METHOD → the row's method.
+        env: warehouse or evade.
+        methods: "all" (the paper's seven) or a comma-separated list; methods without paired
+            evaluations are left out.
+        delay: the evaluations' δ (as they were run by ``rtmr reproduce``/``rtmr evaluate``).
+        episodes: the evaluations' episodes per seed.
+        stochastic: compare the sampled-policy evaluations instead of the deterministic ones.
+        out: also write the table (Markdown) here.
+
+    Returns:
+        [(method, [Paired per metric])] for the methods that have paired seeds.
+    """
+    from rtmr.eval.reproduce import parse_envs, parse_methods
+    from rtmr.eval.runs import parse_delay
+
+    if (other is None) == (against is None):
+        raise ConfigError("other and against are not allowed together or both missing: give a second "
+                          "reproduction (BASE OTHER) or a method to compare against (BASE --against METHOD)")
+    env_names = parse_envs(env)
+    if len(env_names) != 1:
+        raise ConfigError(f"env={env!r} is not allowed: compare one environment at a time (warehouse or evade)")
+    (env_name,) = env_names
+    parse_delay(delay)
+    names = parse_methods(methods)
+    root = Path(base)
+    second = Path(other) if other is not None else root
+    for folder in {root, second}:
+        if not (folder / env_name).is_dir():
+            raise ConfigError(f"base/other={str(folder)!r} is not allowed: it has no {env_name}/ runs")
+    if against is not None:
+        parse_methods(against)
+        reference = per_seed(root, env_name, against, delay, episodes, not stochastic)
+        if not reference:
+            raise ConfigError(f"against={against!r} is not allowed: {root / env_name / against} has no evaluation "
+                              f"at δ = {delay} over {episodes} episodes")
+    rows = []
+    for method in names:
+        if against is not None and method == against:
+            continue
+        a = reference if against is not None else per_seed(root, env_name, method, delay, episodes, not stochastic)
+        b = per_seed(second, env_name, method, delay, episodes, not stochastic)
+        pairs = [pair(a, b, key, scale) for key, _, scale in METRICS]
+        if pairs[0] is not None:
+            rows.append((method, pairs))
+    if not rows:
+        raise ConfigError(f"no paired evaluations at δ = {delay} over {episodes} episodes "
+                          f"({'sampled' if stochastic else 'deterministic'}) under {root} and {second}")
+    text = markdown(rows, base, other, against, env_name, delay, episodes, stochastic)
+    print(text)
+    if out is not None:
+        from rtmr.io import atomic_write
+
+        atomic_write(Path(out), text.encode())
+    return rows
+
+
+def markdown(rows: list[tuple[str, list[Paired]]], base: str, other: str | None, against: str | None, env: str,
+             delay: str, episodes: int, stochastic: bool) -> str:
+    """The comparison as a Markdown table with a line saying how to read it."""
+    from rtmr.train.methods import method_label
+
+    what = f"`{base}` → `{other}`" if other is not None else f"{method_label(against)} → each method, in `{base}`"
+    head = (f"Paired by seed, {env}, δ = {delay}, {episodes} episodes per seed, "
+            f"{'sampled' if stochastic else 'deterministic'} policy: {what}. Each cell: both means, then "
+            "(the mean per-seed difference ± its 95 % Student-t half-width); **bold**: the interval leaves "
+            "out 0, so the difference is beyond the noise of these seeds.\n\n")
+    lines = ["| method | seeds | " + " | ".join(title for _, title, _ in METRICS) + " |",
+             "|---|---|" + "---|" * len(METRICS)]
+    for method, pairs in rows:
+        seeds = ",".join(str(s) for s in pairs[0].seeds)
+        cells = [_cell(p, scale) for p, (_, _, scale) in zip(pairs, METRICS)]
+        lines.append(f"| {method_label(method)} | {seeds} | " + " | ".join(cells) + " |")
+    return head + "\n".join(lines) + "\n"
