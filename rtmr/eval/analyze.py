@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from collections.abc import Sequence
 from typing import Annotated, Any
 
 import tyro
@@ -63,10 +64,28 @@ def analyze(
     print(f"written to {result['out']}")
 
 
+def run_names(run_dirs: Sequence[str]) -> list[str]:
+    """Names that tell the analysed runs apart: the parts of their paths that differ (``full`` and
+    ``fixed-clock-20`` for two methods of one reproduction, ``medium`` and ``medium-ahead`` for one
+    method of two), or the folder's name where that is all there is; a run given twice gets -2."""
+    parts = [Path(r).resolve().parts for r in run_dirs]
+    longest = max(len(p) for p in parts)
+    padded = [("",) * (longest - len(p)) + p for p in parts]
+    differ = [i for i in range(longest) if len({p[i] for p in padded}) > 1]
+    names = ["_".join(p[i] for i in differ if p[i]) or p[-1] for p in padded]
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name}-{seen[name]}")
+    return out
+
+
 def label_of(meta: dict[str, Any]) -> str:
-    """A file-name-safe label: ``<run folder>-d<δ>-<mode>``."""
+    """A file-name-safe label: ``<name>-d<δ>-<mode>`` (``run_names``; the folder's name for one run)."""
     delay = "".join(c if c.isalnum() or c in ".-" else "-" for c in str(meta["delay"])).strip("-")
-    return f"{Path(meta['run']).name}-d{delay}-{'det' if meta['deterministic'] else 'sampled'}"
+    name = "".join(c if c.isalnum() or c in ".-_" else "-" for c in meta.get("name", Path(meta["run"]).name))
+    return f"{name}-d{delay}-{'det' if meta['deterministic'] else 'sampled'}"
 
 
 def analyze_runs(
@@ -82,7 +101,7 @@ def analyze_runs(
     """The whole analysis; returns {"out", "summaries", "markdown", "records", "files"}."""
     from rtmr.eval import behaviour
     from rtmr.eval.runs import machine, parse_delay
-    from rtmr.train.policy import load_policy, make_env
+    from rtmr.train.policy import load_config, load_policy, make_env
     from rtmr.eval import behaviour_figures as figures
 
     if not run_dirs:
@@ -90,9 +109,13 @@ def analyze_runs(
     out = Path(out) if out is not None else (Path(run_dirs[0]) / "analysis" if len(run_dirs) == 1 else Path("analysis"))
     all_records, files = [], []
     walls = []
+    names = run_names(run_dirs)
+    methods = []
     for run in run_dirs:
         if not Path(run).is_dir():
             raise ConfigError(f"run_dir={run!r} is not allowed: no such folder")
+        methods.append(load_config(run).method)
+    for run, name in zip(run_dirs, names):
         loaded = load_policy(run, seed_index=seed_index)
         config = loaded.config
         env, params = make_env(config)
@@ -102,7 +125,9 @@ def analyze_runs(
         described = distribution.describe()  # "fixed(20)" is written "20"
         meta = {"run": str(run), "env": config.env.name, "method": config.method, "preset": config.preset,
                 "delay": described[6:-1] if described.startswith("fixed(") else described,
-                "deterministic": bool(mode), "seed": config.seed + seed_index, "machine": machine()}
+                "deterministic": bool(mode), "seed": config.seed + seed_index, "machine": machine(), "name": name,
+                # what the figures add to the method where several runs share it
+                "tag": name if methods.count(config.method) > 1 else ""}
         meta["label"] = label_of(meta)
         print(f"analysing {run}: {config.env.name} {config.method}, δ={meta['delay']}, "
               f"{'deterministic' if mode else 'sampled'}, {episodes} episodes", flush=True)

@@ -29,8 +29,10 @@ def mode_name(meta: dict[str, Any]) -> str:
 
 
 def run_label(meta: dict[str, Any]) -> str:
-    """``fixed-20 (sampled)``: what tells overlaid runs apart."""
-    return f"{meta.get('method')} ({mode_name(meta)})"
+    """``fixed-20 (sampled)``, with the run's distinguishing name where several overlaid runs share a
+    method (``full (deterministic) · medium-ahead``): what tells overlaid runs apart."""
+    tag = meta.get("tag")
+    return f"{meta.get('method')} ({mode_name(meta)})" + (f" · {tag}" if tag else "")
 
 
 def title(records: Sequence[Records], what: str) -> str:

@@ -199,3 +199,18 @@ def test_freeze_records_the_executed_control_stay_while_waiting(loaded, determin
     assert len(np.unique(s["control"][~waiting])) > 1
     # the plan bit is the policy's: while waiting, deterministically, the mode of its plan marginal
     assert (s["policy_request"] == s["request"]).all()
+
+
+def test_overlaid_runs_get_names_that_tell_them_apart_and_files_that_do_not_collide(tmp_path):
+    from rtmr.eval.analyze import label_of, run_names
+    from rtmr.eval.behaviour_figures import run_label
+
+    line, ahead = tmp_path / "medium/warehouse/full/seed0", tmp_path / "medium-ahead/warehouse/full/seed0"
+    assert run_names([str(line), str(ahead)]) == ["medium", "medium-ahead"]
+    assert run_names([str(line), str(tmp_path / "medium/warehouse/fixed-clock-20/seed0")]) == ["full", "fixed-clock-20"]
+    assert run_names([str(line)]) == ["seed0"] and run_names([str(line), str(line)]) == ["seed0", "seed0-2"]
+    metas = [{"run": str(p), "delay": "20", "deterministic": True, "method": "full", "name": n, "tag": n}
+             for p, n in zip((line, ahead), run_names([str(line), str(ahead)]))]
+    assert [label_of(m) for m in metas] == ["medium-d20-det", "medium-ahead-d20-det"]
+    assert run_label(metas[1]) == "full (deterministic) · medium-ahead"
+    assert run_label({**metas[1], "tag": ""}) == "full (deterministic)"
