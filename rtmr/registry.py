@@ -6,6 +6,11 @@ environment's constructor (static, shape-defining settings: its keyword paramete
 ``default_params`` (tunable, traced settings: the fields of its ``config_class``, or where it has
 none the keyword parameters of ``default_params``). An unknown name or override is refused with
 the list of what is allowed.
+
+A name may carry default settings (``register("Warehouse-v1", loader, plan_view="ahead")``): a
+new version of an environment is a new name with the settings that changed, so a run trained on
+an older version keeps its environment exactly (its config names the version). A name without
+its version (``warehouse``) means the newest one.
 """
 
 from __future__ import annotations
@@ -19,13 +24,21 @@ from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv, RealTimeParams, make_params
 
 _REGISTRY: dict[str, Callable[[], type]] = {}
+_DEFAULTS: dict[str, dict[str, Any]] = {}
 _WRAPPER_PARAMS = ("delay", "plan_cost")
 _WRAPPER_STATIC = ("plan_chunk",)
 
 
-def register(name: str, loader: Callable[[], type]) -> None:
-    """Register ``name`` for the environment class that ``loader()`` returns (imported lazily)."""
+def register(name: str, loader: Callable[[], type], **defaults: Any) -> None:
+    """Register ``name`` for the environment class that ``loader()`` returns (imported lazily),
+    with ``defaults``: settings this name applies unless ``make`` overrides them."""
     _REGISTRY[name] = loader
+    _DEFAULTS[name] = dict(defaults)
+
+
+def defaults(name: str) -> dict[str, Any]:
+    """The settings that the registered ``name`` applies by default (``register``)."""
+    return dict(_DEFAULTS[_canonical(name)])
 
 
 def names() -> list[str]:
@@ -44,7 +57,8 @@ def _tunable(cls: type) -> list[str]:
 
 
 def canonical(name: str) -> str:
-    """The registered spelling of ``name`` (case-insensitive, "-v0" optional); ConfigError if unknown."""
+    """The registered spelling of ``name`` (case-insensitive; without a version, the newest);
+    ConfigError if unknown."""
     return _canonical(name)
 
 
@@ -69,6 +83,7 @@ def make(name: str, **overrides: Any) -> tuple[RealTimeEnv, RealTimeParams]:
     unknown = [k for k in overrides if k not in allowed]
     if unknown:
         raise ConfigError(f"{key} has no setting {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
+    overrides = {**_DEFAULTS[key], **overrides}
     static = {k: v for k, v in overrides.items() if k in static_keys}
     tunable = {k: v for k, v in overrides.items() if k in param_keys}
     wrapper = {k: v for k, v in overrides.items() if k in _WRAPPER_STATIC}
@@ -82,9 +97,12 @@ def _canonical(name: str) -> str:
     if name in _REGISTRY:
         return name
     lowered = {k.lower(): k for k in _REGISTRY}
-    for candidate in (name.lower(), f"{name.lower()}-v0"):
-        if candidate in lowered:
-            return lowered[candidate]
+    if name.lower() in lowered:
+        return lowered[name.lower()]
+    versions = [(int(k.rsplit("-v", 1)[1]), k) for k in _REGISTRY
+                if k.lower().rsplit("-v", 1)[0] == name.lower() and k.rsplit("-v", 1)[1].isdigit()]
+    if versions:
+        return max(versions)[1]
     raise ConfigError(f"unknown environment {name!r}; registered: {', '.join(names())}")
 
 
@@ -109,5 +127,10 @@ def _evade() -> type:
     return Evade
 
 
+# v0: the plan channel draws the whole path (plan_view="line"), as the first runs here were trained.
+# v1: it draws the part ahead of the agent only, the default since the paired A/B of
+# docs/results/medium/README.md (Warehouse, deterministic time-outs of full 13.3 % -> 0.3 %).
 register("Warehouse-v0", _warehouse)
+register("Warehouse-v1", _warehouse, plan_view="ahead")
 register("Evade-v0", _evade)
+register("Evade-v1", _evade, plan_view="ahead")

@@ -20,7 +20,7 @@ from typing import Any
 from rtmr.core import delays as delays_lib
 from rtmr.core.validation import ConfigError
 
-ENVS = {"warehouse": "Warehouse-v0", "evade": "Evade-v0"}
+ENVS = {"warehouse": "Warehouse-v1", "evade": "Evade-v1"}
 #: Written into a reproduction's run folder when its training is complete.
 TRAINED = "trained.json"
 

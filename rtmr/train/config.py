@@ -60,7 +60,7 @@ EnvOptions = Annotated[
 class EnvConfig:
     """Which environment to train on (``rtmr.make``)."""
 
-    name: Annotated[str, tyro.conf.arg(name="env")] = "Warehouse-v0"
+    name: Annotated[str, tyro.conf.arg(name="env")] = "Warehouse-v1"
     """Environment: warehouse, evade, toymaze or any registered name (``rtmr.names()``)."""
     plan_cost: float = 0.01
     """r^p, the reward charged for every plan request."""

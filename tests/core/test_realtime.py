@@ -262,3 +262,16 @@ def test_registry_lists_where_each_setting_goes():
     assert s == {"wrapper": ["delay", "plan_cost", "plan_chunk"], "static": ["layout", "plan_capacity"], "tunable": ["horizon"]}
     with pytest.raises(ConfigError, match="registered"):
         registry.settings("nope")
+
+
+def test_a_name_without_its_version_is_the_newest_and_each_version_keeps_its_settings():
+    from rtmr import registry
+
+    assert registry.canonical("warehouse") == "Warehouse-v1" and registry.canonical("Evade") == "Evade-v1"
+    assert registry.canonical("warehouse-v0") == "Warehouse-v0"
+    assert registry.defaults("Warehouse-v0") == {} and registry.defaults("warehouse") == {"plan_view": "ahead"}
+    assert rtmr.make("Warehouse-v0")[0].env.plan_view == "line"
+    assert rtmr.make("warehouse")[0].env.plan_view == "ahead"
+    assert rtmr.make("Evade-v1", plan_view="line")[0].env.plan_view == "line"  # an override wins
+    with pytest.raises(ConfigError, match="registered"):
+        registry.canonical("warehouse-v7")
