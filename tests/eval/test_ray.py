@@ -96,7 +96,7 @@ def _summaries(folder: Path) -> list[dict]:
 
 @pytest.mark.slow
 def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_nothing(cluster, tmp_path):
-    from rtmr.eval.runs import evaluate_run
+    from rtmr.eval.runs import ENVS, evaluate_run
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
     from rtmr.train.presets import preset
@@ -104,7 +104,7 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     # The uninterrupted run to compare with, trained first: its compiled programs go into the
     # persistent compilation cache that the workers share, so they do not compile them again.
     reference = tmp_path / "reference"
-    train_run(preset("smoke", env="Warehouse-v0", method="full", seed=1),
+    train_run(preset("smoke", env=ENVS["warehouse"], method="full", seed=1),  # what reproduce trains
               RunOptions(out=reference, final_eval=False, progress=False, tensorboard=False))
     evaluate_run(reference, episodes=16, delay="20", batch=512, deterministic=True, progress=False)
 
@@ -149,20 +149,31 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     assert "4 already evaluated, 0 to train" in again.stdout and "ray: 0 tasks" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in files} == files
 
-    # A run that fails (its folder holds another run's checkpoint, so resuming it is refused): the
-    # others are unaffected, the summary names it with its log, and the command exits 1.
+    # A folder that holds another run is refused before anything starts (exit 2) ...
     broken = out / "warehouse" / "fixed-10" / "seed0"
     shutil.copytree(out / "warehouse" / "freeze" / "seed0", broken)
     (broken / "trained.json").unlink()
     for path in broken.glob("evaluation_*.json"):
         path.unlink()
+    refused = rtmr_cli(cluster["env"], *command, "--methods", "full,fixed-10", "--seeds", "1")
+    assert refused.returncode == 2 and "method: 'freeze' -> 'fixed-10'" in refused.stderr, refused.stderr[-3000:]
+    # ... and a run that fails inside its task (the config is fixed-10's, the checkpoint freeze's,
+    # so resuming it is refused): the others are unaffected, the summary names it with its log,
+    # and the command exits 1.
+    from rtmr.eval.runs import RunSpec, spec_config
+    from rtmr.train.config import config_hash, to_json
+
+    config = spec_config(RunSpec("warehouse", "fixed-10", 0), "smoke")
+    body = json.loads((broken / "config.json").read_text())
+    (broken / "config.json").write_text(json.dumps({**body, "config_hash": config_hash(config),
+                                                    "config": to_json(config)}))
     failing = rtmr_cli(cluster["env"], *command, "--methods", "full,fixed-10", "--seeds", "1")
     assert failing.returncode == 1, failing.stdout[-3000:] + failing.stderr[-3000:]
     assert "ray: 1 tasks" in failing.stdout and "0 tasks done, 1 failed" in failing.stdout
     log = side_file(broken, ".log")
-    message = f"warehouse fixed-10 seed 0: ConfigError: cannot resume {broken} with a different configuration"
-    assert message in failing.stdout
-    assert f"log: {log}" in failing.stdout and "cannot resume" in log.read_text()
+    message = "warehouse fixed-10 seed 0: CheckpointError: checkpoint"
+    assert message in failing.stdout, failing.stdout[-3000:]
+    assert f"log: {log}" in failing.stdout and "belongs to another configuration" in log.read_text()
     assert "rtmr reproduce: 1 run(s) failed: warehouse fixed-10 seed 0" in failing.stderr
 
 
