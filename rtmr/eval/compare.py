@@ -82,15 +82,17 @@ def _cell(p: Paired, scale: float) -> str:
     return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({mark}{change} ± {p.half_width:.{digits}f}{mark})"
 
 
-def paired_rows(
-    base: str,
-    other: str | None = None,
+def compare(
+    base: Annotated[str, tyro.conf.Positional, tyro.conf.arg(metavar="BASE")],
+    other: Annotated[str | None, tyro.conf.Positional, tyro.conf.arg(metavar="[OTHER]")] = None,
     against: str | None = None,
     env: str = "warehouse",
     methods: str = "all",
     delay: str = "20",
     episodes: int = 2048,
     stochastic: bool = False,
+    out: str | None = None,
+    echo: bool = True,
 ) -> list[tuple[str, list[Paired]]]:
     """Compare evaluated runs seed by seed: two reproductions (BASE OTHER), or each method of one
     reproduction against one of its methods (BASE --against METHOD).
@@ -105,6 +107,8 @@ def paired_rows(
         delay: the evaluations' δ (as they were run by ``rtmr reproduce``/``rtmr evaluate``).
         episodes: the evaluations' episodes per seed.
         stochastic: compare the sampled-policy evaluations instead of the deterministic ones.
+        out: also write the table (Markdown) here.
+        echo: print the table (False: only return the numbers).
 
     Returns:
         [(method, [Paired per metric])] for the methods that have paired seeds.
@@ -144,46 +148,16 @@ def paired_rows(
     if not rows:
         raise ConfigError(f"no paired evaluations at δ = {delay} over {episodes} episodes "
                           f"({'sampled' if stochastic else 'deterministic'}) under {root} and {second}")
-    return rows
-
-
-def compare(
-    base: Annotated[str, tyro.conf.Positional, tyro.conf.arg(metavar="BASE")],
-    other: Annotated[str | None, tyro.conf.Positional, tyro.conf.arg(metavar="[OTHER]")] = None,
-    against: str | None = None,
-    env: str = "warehouse",
-    methods: str = "all",
-    delay: str = "20",
-    episodes: int = 2048,
-    stochastic: bool = False,
-    out: str | None = None,
-) -> list[tuple[str, list[Paired]]]:
-    """Compare evaluated runs seed by seed: two reproductions (BASE OTHER), or each method of one
-    reproduction against one of its methods (BASE --against METHOD); prints the table.
-
-    Args:
-        base: a reproduction's output folder (``rtmr reproduce --out``).
-        other: a second reproduction of the same methods and seeds; each cell is BASE → OTHER.
-        against: instead of OTHER, a method of BASE; each cell is METHOD → the row's method.
-        env: warehouse or evade.
-        methods: "all" (the paper's seven) or a comma-separated list; methods without paired
-            evaluations are left out.
-        delay: the evaluations' δ (as they were run by ``rtmr reproduce``/``rtmr evaluate``).
-        episodes: the evaluations' episodes per seed.
-        stochastic: compare the sampled-policy evaluations instead of the deterministic ones.
-        out: also write the table (Markdown) here.
-
-    Returns:
-        ``paired_rows``'s [(method, [Paired per metric])].
-    """
-    rows = paired_rows(base, other, against, env, methods, delay, episodes, stochastic)
     text = markdown(rows, base, other, against, env, delay, episodes, stochastic)
-    print(text, end="")
+    if echo:
+        print(text, end="")
     if out is not None:
         from rtmr.io import atomic_write
 
         atomic_write(Path(out), text.encode())
     return rows
+
+
 
 
 def markdown(rows: list[tuple[str, list[Paired]]], base: str, other: str | None, against: str | None, env: str,
