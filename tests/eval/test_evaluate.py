@@ -1,6 +1,5 @@
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 import rtmr
 from rtmr.agents.scripted import follow_plan_control
