@@ -3,9 +3,10 @@
 Two reproductions of the same methods and seeds (``rtmr reproduce --out A`` and ``--out B``, e.g.
 two values of an environment setting), or the methods of one reproduction against one of them,
 compared seed by seed (training seed k against training seed k) on the same evaluation episodes
-(the protocol draws every run's episodes from one fixed key, ``rtmr.eval.evaluate.EVAL_SEED``). For every metric: both means, the mean of the
-per-seed differences with its 95 % Student-t half-width, and whether the interval leaves out 0
-(the difference is beyond the noise of those seeds) or not.
+(the protocol draws every run's episodes from one fixed key, ``rtmr.eval.evaluate.EVAL_SEED``).
+For every metric: both means, the mean of the per-seed differences with its 95 % Student-t
+half-width, and whether the interval leaves out 0 (the difference is beyond the noise of those
+seeds) or not.
 """
 
 from __future__ import annotations
