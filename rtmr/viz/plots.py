@@ -74,10 +74,11 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
     if any(w is None for panel in panels for w in panel["half_widths"]):
         ours.append(Patch(facecolor="tab:gray", hatch="//", label="one seed: no interval"))
     handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    top = 1 - 0.055 * (title.count("\n") + 1)  # below the title's lines
     fig.legend(ours + handles, [h.get_label() for h in ours] + legend, fontsize=8, loc="upper center",
-               ncol=len(ours) + len(handles), bbox_to_anchor=(0.5, 0.95))
+               ncol=len(ours) + len(handles), bbox_to_anchor=(0.5, top))
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.9))
+    fig.tight_layout(rect=(0, 0, 1, top - 0.07))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
