@@ -24,6 +24,7 @@ import argparse
 import dataclasses
 import json
 import platform
+import sys
 import time
 
 PAPER_RUNS = 2 * 7 * 20
@@ -44,6 +45,7 @@ def measure(env: str, preset_name: str, seeds: list[int], iterations: int) -> di
     for n in seeds:
         trainer = Trainer(dataclasses.replace(base, num_seeds=n))
         delay = base.curriculum.stages[-1].delay
+        print(f"{n} seed(s): compiling and running the first iteration", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         state = trainer.init()
         state, _ = trainer.iteration(state, delay)  # compiles
@@ -62,6 +64,10 @@ def measure(env: str, preset_name: str, seeds: list[int], iterations: int) -> di
             row[f"steps_per_s_{label}"] = total
             row[f"steps_per_s_per_seed_{label}"] = total / n
         rows.append(row)
+        # each row on stderr as it is measured (stdout stays one JSON object): a hang is then
+        # located at the seed count after the last row printed
+        print(json.dumps({k: round(v, 1) if isinstance(v, float) else v for k, v in row.items()}), file=sys.stderr,
+              flush=True)
     return {"config": base, "rows": rows}
 
 
