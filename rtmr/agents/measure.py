@@ -16,7 +16,7 @@ from typing import Any
 
 import jax
 
-from rtmr.agents.scripted import SCRIPTED
+from rtmr.agents.scripted import SCRIPTED, scripted_policy
 from rtmr.core.validation import ConfigError
 from rtmr.train.config import parse_options
 
@@ -24,8 +24,6 @@ from rtmr.train.config import parse_options
 def policy_fn(name: str, env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
     """A batched policy ``(keys [B], states, observations) -> [B] int32`` for ``name``
     (``rtmr.agents.scripted.SCRIPTED``)."""
-    from rtmr.agents.scripted import scripted_policy
-
     return jax.vmap(scripted_policy(name, env))
 
 
@@ -44,12 +42,12 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
     """
     import rtmr
 
-    from rtmr.agents.scripted import scripted_policy
     from rtmr.core.vector import run_first_episodes
 
     if policy not in SCRIPTED:
         scripted_policy(policy, None)  # refuses it, naming the policies, before anything is built
-    settings = parse_options(list(options)) | ({} if horizon is None else {"horizon": horizon})
+    overrides = parse_options(list(options))
+    settings = overrides | ({} if horizon is None else {"horizon": horizon})
     rt_env, params = rtmr.make(env, delay=delay, **settings)
     horizon = int(params.env.horizon)
     fn = policy_fn(policy, rt_env)
@@ -63,7 +61,7 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
         "delay": delay,
         "episodes": episodes,
         "horizon": horizon,
-        "options": parse_options(list(options)),
+        "options": overrides,
         **{k: round(float(v.mean()), 4) for k, v in out.items()},
     }
     print(json.dumps(result))

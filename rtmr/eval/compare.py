@@ -11,7 +11,6 @@ seeds) or not.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,14 +51,11 @@ class Paired:
 
 def per_seed(folder: Path, env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
     """{seed: summary} of ``folder/env/method/seed*`` evaluated at (δ, episodes, mode)."""
-    from rtmr.eval.runs import evaluation_path
+    from rtmr.eval.runs import evaluated_seeds
 
     out = {}
     for run in sorted((folder / env / method).glob("seed*")):
-        path = evaluation_path(run, delay, episodes, deterministic)
-        if path.exists():
-            for s in json.loads(path.read_text())["seeds"]:
-                out[int(s["seed"])] = s["summary"]
+        out.update(evaluated_seeds(run, delay, episodes, deterministic))
     return out
 
 

@@ -92,7 +92,7 @@ def deterministic_eval(preset_name: str) -> bool:
 def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int,
             deterministic: bool = True):
     """{env: {method: [per-seed summaries]}} and {env: {method: [(steps, success) per seed]}}."""
-    from rtmr.eval.runs import evaluation_path
+    from rtmr.eval.runs import evaluated_seeds
     from rtmr.train.records import read_records
 
     results: dict[str, dict[str, list[dict[str, float]]]] = {}
@@ -102,11 +102,10 @@ def collect(out: Path, envs: list[str], methods: list[str], seeds: list[int], de
         for method in methods:
             for seed in seeds:
                 folder = RunSpec(env, method, seed).folder(out)
-                path = evaluation_path(folder, delay, episodes, deterministic)
-                if not path.exists():
+                summaries = evaluated_seeds(folder, delay, episodes, deterministic)
+                if not summaries:
                     continue  # not evaluated yet (still training): in neither the table nor the curves
-                body = json.loads(path.read_text())
-                results[env].setdefault(method, []).extend({**s["summary"], "seed": s["seed"]} for s in body["seeds"])
+                results[env].setdefault(method, []).extend({**s, "seed": k} for k, s in summaries.items())
                 # A stage's closing and the next stage's opening evaluation share a step: keep the later.
                 by_step = {r["step"]: r["eval/success_rate"] for r in read_records(folder)
                            if r.get("kind") == "eval" and "eval/success_rate" in r}
@@ -246,7 +245,7 @@ def reproduce(
     for e in env_names:  # an unknown or out-of-range setting is refused here, before any training
         build_env(spec_config(RunSpec(e, method_names[0], first_seed), preset, variant))
     for spec in specs:
-        check_folder(spec, spec.folder(root), preset, variant)
+        check_folder(spec, root, preset, variant)
     if variant != Variant():
         print(f"variant: {variant.describe()} in every run")
     deterministic = deterministic_eval(preset)

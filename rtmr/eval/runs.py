@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core import delays as delays_lib
-from rtmr.core.validation import ConfigError
+from rtmr.core.validation import ConfigError, check_number
 
 ENVS = {"warehouse": "Warehouse-v1", "evade": "Evade-v1"}
 #: Written into a reproduction's run folder when its training is complete.
@@ -49,7 +49,6 @@ class Variant:
     @classmethod
     def parse(cls, plan_cost: float | None, options: list[str] | tuple[str, ...]) -> "Variant":
         """From the command line's ``--plan-cost`` and ``--options NAME=VALUE ...``."""
-        from rtmr.core.validation import check_number
         from rtmr.train.config import parse_options
 
         if plan_cost is not None:
@@ -78,24 +77,20 @@ def spec_config(spec: RunSpec, preset_name: str, variant: Variant = Variant(), n
     return dataclasses.replace(config, env=env)
 
 
-def check_folder(spec: RunSpec, folder: Path, preset_name: str, variant: Variant) -> None:
-    """Refuse a run folder that holds a run of another configuration than the one ``spec`` asks for
-    (e.g. the same ``--out`` with other ``--options``), before anything is trained or tabulated."""
-    import json
+def check_folder(spec: RunSpec, out: Path, preset_name: str, variant: Variant) -> None:
+    """Refuse ``spec``'s run folder under ``out`` if it holds a run of another configuration than
+    the one ``spec`` asks for (e.g. the same ``--out`` with other ``--options``), before anything is
+    trained or tabulated (``RunFolder.mismatch``, the check a resumed run makes)."""
+    from rtmr.train.run_folder import CONFIG, RunFolder
 
-    from rtmr.train.config import config_diff, config_hash, to_json
-
-    path = folder / "config.json"
-    if not path.is_file():
+    folder = RunFolder(spec.folder(out))
+    if not (folder.path / CONFIG).is_file():
         return
-    saved = json.loads(path.read_text())
-    config = spec_config(spec, preset_name, variant)
-    if saved.get("config_hash") != config_hash(config):
-        diff = [d for d in config_diff(saved.get("config", {}), to_json(config)) if not d.startswith("preset:")]
+    detail = folder.mismatch(spec_config(spec, preset_name, variant))
+    if detail is not None:
         raise ConfigError(
-            f"out={str(folder.parent.parent.parent)!r} is not allowed: {folder} holds a run of another configuration "
-            f"than {preset_name} with {variant.describe()} asks for ({'; '.join(diff) or 'the hash differs'}); "
-            "use another --out for another variant")
+            f"out={str(out)!r} is not allowed: {folder.path} holds a run of another configuration than "
+            f"{preset_name} with {variant.describe()} asks for ({detail}); use another --out for another variant")
 
 
 def train_spec(spec: RunSpec, folder: Path, preset_name: str, progress: bool, num_seeds: int = 1,
@@ -153,6 +148,17 @@ def evaluation_path(run_dir: Path, delay: str, episodes: int, deterministic: boo
     safe = str(delay).replace(":", "-").replace(",", "_").replace("=", "p")
     mode = "" if deterministic else "_sampled"
     return Path(run_dir) / f"evaluation_delay{safe}_episodes{episodes}{mode}.json"
+
+
+def evaluated_seeds(run_dir: Path, delay: str, episodes: int, deterministic: bool = True) -> dict[int, dict]:
+    """{seed: summary} of the run's evaluation at (δ, episodes, mode), in the file's order; {} when
+    it has not been evaluated so (yet)."""
+    import json
+
+    path = evaluation_path(run_dir, delay, episodes, deterministic)
+    if not path.exists():
+        return {}
+    return {int(s["seed"]): s["summary"] for s in json.loads(path.read_text())["seeds"]}
 
 
 def evaluate_run(

@@ -57,10 +57,8 @@ class RunFolder:
         config_path = self.path / CONFIG
         if not config_path.is_file():
             raise ConfigError(f"resume=True is not allowed: {self.path} has no config.json, so there is no run to resume")
-        saved = json.loads(config_path.read_text())
-        if saved.get("config_hash") != digest:
-            diff = config_diff(saved.get("config", {}), to_json(config))
-            detail = "; ".join(d for d in diff if not d.startswith("preset:")) or "(hash differs)"
+        detail = self.mismatch(config)
+        if detail is not None:
             raise ConfigError(f"cannot resume {self.path} with a different configuration: {detail}")
         found = ckpt.list_checkpoints(self.checkpoints)
         if not found:
@@ -70,6 +68,15 @@ class RunFolder:
             raise ckpt.CheckpointError(f"checkpoint {found[-1].path} belongs to another configuration (config hash differs)")
         data["path"] = str(found[-1].path)
         return data
+
+    def mismatch(self, config: TrainConfig) -> str | None:
+        """None when the folder's config.json holds ``config`` (the same hash), else what differs,
+        ``field: saved -> config`` (the preset, a label, left out). The folder must have a config.json."""
+        saved = json.loads((self.path / CONFIG).read_text())
+        if saved.get("config_hash") == config_hash(config):
+            return None
+        diff = config_diff(saved.get("config", {}), to_json(config))
+        return "; ".join(d for d in diff if not d.startswith("preset:")) or "(hash differs)"
 
     def write_config(self, config: TrainConfig) -> None:
         spi = config.steps_per_iteration

@@ -6,6 +6,7 @@ from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int
 
+
 def checkpoint_policy(path: str) -> Any:
     """The trained policy of a run folder or checkpoint, with its method applied, as
     ``(key, state, observation) -> action`` for one unbatched environment (deterministic)."""
