@@ -49,13 +49,34 @@ class Paired:
         return abs(self.difference) > self.half_width
 
 
-def per_seed(folder: Path, env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
-    """{seed: summary} of ``folder/env/method/seed*`` evaluated at (δ, episodes, mode)."""
+def per_seed(source: Path, env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
+    """{seed: summary} of one source evaluated at (δ, episodes, mode): a reproduction's folder
+    (``source/env/method/seed*``) or a per-run table that ``rtmr reproduce`` wrote (``runs.csv``,
+    as published under ``docs/results/``)."""
     from rtmr.eval.runs import evaluated_seeds
+    from rtmr.eval.tables import read_runs_csv
 
+    if source.is_file():
+        return read_runs_csv(source, env, method, delay, episodes, deterministic)
     out = {}
-    for run in sorted((folder / env / method).glob("seed*")):
+    for run in sorted((source / env / method).glob("seed*")):
         out.update(evaluated_seeds(run, delay, episodes, deterministic))
+    return out
+
+
+def merged(sources: list[Path], env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
+    """The seeds of several sources together; a seed that two sources give different numbers for
+    is refused (which of them is meant cannot be told)."""
+    out: dict[int, dict] = {}
+    origin: dict[int, Path] = {}
+    for source in sources:
+        for seed, summary in per_seed(source, env, method, delay, episodes, deterministic).items():
+            if seed in out and any(not math.isclose(out[seed][k], summary[k], rel_tol=1e-5, abs_tol=1e-6)
+                                   for k, _, _ in METRICS if k in summary and k in out[seed]):
+                raise ConfigError(f"include={str(source)!r} is not allowed: its {env} {method} seed {seed} differs "
+                                  f"from the one in {origin[seed]}")
+            out.setdefault(seed, summary)
+            origin.setdefault(seed, source)
     return out
 
 
@@ -88,6 +109,7 @@ def compare(
     delay: str = "20",
     episodes: int = 2048,
     stochastic: bool = False,
+    include: tuple[str, ...] = (),
     out: str | None = None,
     echo: bool = True,
 ) -> list[tuple[str, list[Paired]]]:
@@ -95,8 +117,10 @@ def compare(
     reproduction against one of its methods (BASE --against METHOD).
 
     Args:
-        base: a reproduction's output folder (``rtmr reproduce --out``).
-        other: a second reproduction of the same methods and seeds; each cell is BASE → OTHER.
+        base: a reproduction's output folder (``rtmr reproduce --out``), or the per-run table it
+            wrote (``OUT/<env>/runs.csv``, as published under ``docs/results/``).
+        other: a second reproduction (folder or table) of the same methods and seeds; each cell is
+            BASE → OTHER.
         against: instead of OTHER, a method of BASE; each cell is METHOD → the row's method.
         env: warehouse or evade.
         methods: "all" (the paper's seven) or a comma-separated list; methods without paired
@@ -104,6 +128,9 @@ def compare(
         delay: the evaluations' δ (as they were run by ``rtmr reproduce``/``rtmr evaluate``).
         episodes: the evaluations' episodes per seed.
         stochastic: compare the sampled-policy evaluations instead of the deterministic ones.
+        include: further folders or tables whose seeds join BASE's (e.g. the published seeds 0-2
+            of a method beside a new folder's seeds 3-4); a seed given different numbers by two
+            of them is refused.
         out: also write the table (Markdown) here.
         echo: print the table (False: only return the numbers).
 
@@ -124,28 +151,31 @@ def compare(
     names = parse_methods(methods)
     root = Path(base)
     second = Path(other) if other is not None else root
-    for folder in {root, second}:
-        if not (folder / env_name).is_dir():
-            raise ConfigError(f"base/other={str(folder)!r} is not allowed: it has no {env_name}/ runs")
+    firsts = [root, *map(Path, include)]
+    seconds = [second] if other is not None else firsts
+    for source in {*firsts, second}:
+        if not (source.is_file() or (source / env_name).is_dir()):
+            raise ConfigError(f"base/other/include={str(source)!r} is not allowed: it is neither a runs.csv nor a "
+                              f"folder with {env_name}/ runs")
     if against is not None:
         parse_methods(against)
-        reference = per_seed(root, env_name, against, delay, episodes, not stochastic)
+        reference = merged(firsts, env_name, against, delay, episodes, not stochastic)
         if not reference:
-            raise ConfigError(f"against={against!r} is not allowed: {root / env_name / against} has no evaluation "
-                              f"at δ = {delay} over {episodes} episodes")
+            raise ConfigError(f"against={against!r} is not allowed: {', '.join(map(str, firsts))} hold no {against} "
+                              f"evaluation at δ = {delay} over {episodes} episodes")
     rows = []
     for method in names:
         if against is not None and method == against:
             continue
-        a = reference if against is not None else per_seed(root, env_name, method, delay, episodes, not stochastic)
-        b = per_seed(second, env_name, method, delay, episodes, not stochastic)
+        a = reference if against is not None else merged(firsts, env_name, method, delay, episodes, not stochastic)
+        b = merged(seconds, env_name, method, delay, episodes, not stochastic)
         pairs = [pair(a, b, key, scale) for key, _, scale in METRICS]
         if pairs[0] is not None:
             rows.append((method, pairs))
     if not rows:
         raise ConfigError(f"no paired evaluations at δ = {delay} over {episodes} episodes "
                           f"({'sampled' if stochastic else 'deterministic'}) under {root} and {second}")
-    text = markdown(rows, base, other, against, env, delay, episodes, stochastic)
+    text = markdown(rows, " + ".join(map(str, firsts)), other, against, env, delay, episodes, stochastic)
     if echo:
         print(text, end="")
     if out is not None:

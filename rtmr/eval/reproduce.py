@@ -154,7 +154,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         folder.mkdir(parents=True, exist_ok=True)
         atomic_write(folder / "table.md", md.encode())
         atomic_write(folder / "table.csv", csv_table(env, results[env]).encode())
-        atomic_write(folder / "runs.csv", runs_csv(env, results[env]).encode())
+        atomic_write(folder / "runs.csv", runs_csv(env, results[env], delay, deterministic).encode())
         title = ENV_TITLES.get(env, env)
         mode = "deterministic" if deterministic else "sampled"
         plot_metrics(*metric_panels(env, results[env]), str(folder / "metrics.png"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from collections.abc import Mapping, Sequence
 
 from rtmr.eval.paper import PAPER_TABLES
@@ -92,16 +93,52 @@ RUN_COLUMNS = ("success_rate", "collision_rate", "timeout_rate", "plans_per_epis
                "plans_discarded_per_episode", "mean_length", "episodes")
 
 
-def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> str:
-    """One row per (method, seed): the numbers the table aggregates, for checking it by hand."""
+def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]], delay: str, deterministic: bool) -> str:
+    """One row per (method, seed): the numbers the table aggregates, for checking it by hand and for
+    ``rtmr compare`` (which reads such a file like a reproduction's folder). The last two columns
+    say which evaluation the numbers are: its δ and whether the policy was deterministic (files
+    written before 2026-12-15 lack them)."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["env", "method", "seed", *RUN_COLUMNS])
+    writer.writerow(["env", "method", "seed", *RUN_COLUMNS, "delay", "deterministic"])
     for method in method_order(list(results)):
         for summary in sorted(results[method], key=lambda s: s.get("seed", 0)):
             writer.writerow([env, method, summary.get("seed", ""),
-                             *(f"{float(summary[k]):.6g}" if k in summary else "" for k in RUN_COLUMNS)])
+                             *(f"{float(summary[k]):.6g}" if k in summary else "" for k in RUN_COLUMNS),
+                             delay, str(bool(deterministic)).lower()])
     return out.getvalue()
+
+
+def read_runs_csv(path: str | os.PathLike, env: str, method: str, delay: str, episodes: int,
+                  deterministic: bool) -> dict[int, dict]:
+    """{seed: summary} of ``method`` on ``env`` in a file written by ``runs_csv``: only rows
+    evaluated over ``episodes`` episodes, and, where the file records them, at δ = ``delay`` in the
+    given mode. A file without those two columns (older reproductions) holds a reproduction's
+    final evaluation, which is the deterministic one at the preset's δ; it is taken as such.
+
+    Raises:
+        ConfigError: the file is not such a table, or names a seed twice.
+    """
+    from rtmr.core.validation import ConfigError
+
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    missing = {"env", "method", "seed", *RUN_COLUMNS} - set(rows[0] if rows else {})
+    if missing:
+        raise ConfigError(f"{os.fspath(path)!r} is not allowed: it is not a per-run table written by rtmr reproduce "
+                          f"(no {', '.join(sorted(missing))} column)")
+    out: dict[int, dict] = {}
+    mode = str(bool(deterministic)).lower()
+    for row in rows:
+        if (row["env"], row["method"]) != (env, method) or int(float(row["episodes"])) != episodes:
+            continue
+        if row.get("delay", delay) != delay or row.get("deterministic", mode) != mode:
+            continue
+        seed = int(row["seed"])
+        if seed in out:
+            raise ConfigError(f"{os.fspath(path)!r} is not allowed: it names {env} {method} seed {seed} twice")
+        out[seed] = {k: float(row[k]) for k in RUN_COLUMNS if row.get(k, "") != ""}
+    return out
 
 
 def metric_panels(env: str, results: Mapping[str, Sequence[Mapping[str, float]]]) -> tuple[list[str], list[dict]]:

@@ -64,7 +64,7 @@ def test_compare_refuses_what_it_cannot_pair(tmp_path):
         compare(str(out))
     with pytest.raises(ConfigError, match="other and against"):
         compare(str(out), str(out), against="full")
-    with pytest.raises(ConfigError, match="no warehouse/ runs"):
+    with pytest.raises(ConfigError, match="neither a runs.csv nor a folder with warehouse/ runs"):
         compare(str(out), str(tmp_path / "missing"))
     with pytest.raises(ConfigError, match="against='freeze'"):
         compare(str(out), against="freeze", episodes=16)
@@ -73,3 +73,62 @@ def test_compare_refuses_what_it_cannot_pair(tmp_path):
     with pytest.raises(ConfigError, match="one environment"):
         compare(str(out), str(out), env="both")
     assert pair({0: {"m": 1.0}}, {1: {"m": 2.0}}, "m") is None
+
+
+def test_a_published_per_run_table_is_read_like_a_folder_and_joins_a_new_folders_seeds(tmp_path):
+    from rtmr.eval.tables import runs_csv
+
+    new = tmp_path / "new"
+    for seed in (3, 4):
+        write_eval(new, "full", seed, 0.9, 0.0, plans=2.0)
+    for seed in range(5):
+        write_eval(new, "freeze", seed, 0.8, 0.0, plans=1.0)
+    published = {"full": [{"seed": s, "success_rate": 0.9 + 0.01 * s, "collision_rate": 0.1 - 0.01 * s,
+                           "timeout_rate": 0.0, "plans_per_episode": 3.0, "plans_delivered_per_episode": 3.0,
+                           "plans_discarded_per_episode": 0.0, "mean_length": 100.0, "episodes": 16}
+                          for s in range(3)]}
+    table = tmp_path / "runs.csv"
+    text = runs_csv("warehouse", published, "20", True)
+    assert text.splitlines()[0].endswith(",delay,deterministic") and text.splitlines()[1].endswith(",20,true")
+    table.write_text(text)
+    rows = dict(compare(str(new), against="freeze", methods="full", include=(str(table),), episodes=16))
+    success, _, _, plans = rows["full"]
+    assert success.seeds == (0, 1, 2, 3, 4)
+    assert success.other == pytest.approx(np.mean([90, 91, 92, 90, 90]))
+    assert plans.difference == pytest.approx(np.mean([2.0, 2.0, 2.0, 1.0, 1.0]))
+    # the table alone as BASE, a folder as OTHER: the seeds both have
+    again = tmp_path / "again"
+    for seed in range(3):
+        write_eval(again, "full", seed, 0.95, 0.0)
+    alone = dict(compare(str(table), str(again), methods="full", episodes=16))
+    assert alone["full"][0].seeds == (0, 1, 2) and alone["full"][0].difference == pytest.approx(4.0)
+
+
+def test_compare_refuses_conflicting_seeds_and_tables_it_cannot_read_and_skips_other_evaluations(tmp_path):
+    from rtmr.eval.tables import runs_csv
+
+    row = {"success_rate": 0.5, "collision_rate": 0.5, "timeout_rate": 0.0, "plans_per_episode": 1.0,
+           "plans_delivered_per_episode": 1.0, "plans_discarded_per_episode": 0.0, "mean_length": 9.0, "episodes": 16}
+    folder = tmp_path / "r"
+    write_eval(folder, "full", 0, 0.9, 0.0)
+    write_eval(folder, "freeze", 0, 0.5, 0.0, plans=1.0)
+    table = tmp_path / "runs.csv"
+    table.write_text(runs_csv("warehouse", {"full": [{"seed": 0, **row}]}, "20", True))
+    with pytest.raises(ConfigError, match="full seed 0 differs"):
+        compare(str(folder), against="freeze", include=(str(table),), episodes=16)
+    sampled = tmp_path / "sampled.csv"  # another evaluation (sampled; and δ = 10) is not this one
+    sampled.write_text(runs_csv("warehouse", {"full": [{"seed": 1, **row}]}, "20", False)
+                       + runs_csv("warehouse", {"full": [{"seed": 2, **row}]}, "10", True).split("\n", 1)[1])
+    rows = dict(compare(str(folder), against="freeze", include=(str(sampled),), episodes=16))
+    assert rows["full"][0].seeds == (0,)
+    old = tmp_path / "old.csv"  # written before the delay and mode columns: taken as the final evaluation
+    old.write_text("\n".join(",".join(line.split(",")[:-2]) for line in table.read_text().splitlines()) + "\n")
+    assert dict(compare(str(old), str(folder), methods="full", episodes=16))["full"][0].base == pytest.approx(50.0)
+    twice = tmp_path / "twice.csv"
+    twice.write_text(table.read_text() + table.read_text().split("\n", 1)[1])
+    with pytest.raises(ConfigError, match="seed 0 twice"):
+        compare(str(twice), str(folder), methods="full", episodes=16)
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    with pytest.raises(ConfigError, match="not a per-run table"):
+        compare(str(other), str(folder), methods="full", episodes=16)
