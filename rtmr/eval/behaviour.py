@@ -331,6 +331,7 @@ SUMMARY_COLUMNS = (
     ("policy_request_rate", "policy's own request rate", "{:.3f}"),
     ("success_rate", "success", "{:.1%}"),
     ("collision_rate", "collision", "{:.1%}"),
+    ("collision_while_waiting_rate", "collision while a plan is in progress", "{:.1%}"),
     ("timeout_rate", "time-out", "{:.1%}"),
     ("timeout_still_share", "time-outs: last 50 steps standing still", "{:.0%}"),
     ("timeout_stay_share", "time-outs: last 50 steps choosing Stay", "{:.0%}"),
@@ -352,6 +353,16 @@ def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.nd
     s = records.steps
     length = records.episodes["length"][s["episode"]]
     return (s["outcome"] == outcome) & (s["t"] >= length - n)
+
+
+def _last_wait(records: Records) -> np.ndarray:
+    """[E] w_t on each episode's last step (> 0: it ended while a plan was in progress; for
+    Freeze, while standing still by the method's rule)."""
+    s = records.steps
+    last = np.r_[s["episode"][1:] != s["episode"][:-1], True]
+    out = np.zeros(len(records.episodes["episode"]), np.int64)
+    out[s["episode"][last]] = s["wait"][last]
+    return out
 
 
 def summarise(records: Records) -> dict[str, Any]:
@@ -398,6 +409,7 @@ def summarise(records: Records) -> dict[str, Any]:
         "executed_request_rate": float(np.mean(req)) if len(req) else float("nan"),
         "success_rate": float(np.mean(ep["outcome"] == "success")),
         "collision_rate": float(np.mean(ep["outcome"] == "collision")),
+        "collision_while_waiting_rate": float(np.mean((ep["outcome"] == "collision") & (_last_wait(records) > 0))),
         "timeout_rate": float(np.mean(ep["outcome"] == "timeout")),
         "mean_length": float(ep["length"].mean()),
         "timeout_still_share": float(still.mean()) if still.size else float("nan"),

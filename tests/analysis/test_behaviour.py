@@ -60,6 +60,26 @@ def test_plan_sources_follow_the_latest_request_before_each_delivery():
     assert behaviour.plan_sources(request, deliver).tolist() == [-1, -1, -1, -1, -1, 2, 2, 2, 2]
 
 
+def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps_wait():
+    # three episodes: a collision while waiting (w = 7 on its last step), a collision after the
+    # plan arrived (w = 0), a success while waiting; summarise reads only each episode's last step
+    episode = np.array([0, 0, 0, 1, 1, 2, 2])
+    wait = np.array([0, 8, 7, 3, 0, 2, 1])
+    zeros = np.zeros(len(episode), np.int64)
+    steps = {"episode": episode, "t": np.array([0, 1, 2, 0, 1, 0, 1]), "wait": wait, "request": zeros,
+             "has_plan": zeros, "plan_age": zeros, "goal_moved": np.full(len(episode), np.nan),
+             "plan_blocked": np.full(len(episode), np.nan), "p_request": np.zeros(len(episode)),
+             "policy_request": zeros, "control": zeros, "agent_x": zeros, "agent_y": zeros, "deliver": zeros,
+             "discard": zeros,
+             "outcome": np.array(["collision"] * 3 + ["collision"] * 2 + ["success"] * 2)}
+    episodes = {"episode": np.arange(3), "outcome": np.array(["collision", "collision", "success"]),
+                "length": np.array([3, 2, 2]), **{k: np.zeros(3) for k in (
+                    "plans_requested", "plans_delivered", "plans_discarded", "plans_in_flight")}}
+    summary = behaviour.summarise(behaviour.Records({}, steps, episodes))
+    assert summary["collision_rate"] == pytest.approx(2 / 3)
+    assert summary["collision_while_waiting_rate"] == pytest.approx(1 / 3)
+
+
 def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
     waypoints = jnp.array([[0, 0], [10, 0], [10, 10], [99, 99]], jnp.float32)
     d = behaviour.point_polyline_distance(jnp.array([5, 3]), waypoints, jnp.int32(3))
