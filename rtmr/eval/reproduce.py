@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int
-from rtmr.eval.runs import ENVS, TRAINED, RunSpec, train_spec
+from rtmr.eval.runs import ENVS, TRAINED, RunSpec, Variant, train_spec
 
 DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "medium": 2048, "paper": 2048}
 #: Seeds per method when ``--seeds`` is not given (the paper: 20).
@@ -127,8 +127,9 @@ def _stage_starts(out: Path, env: str) -> list[float]:
 
 
 def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int,
-                  preset_name: str, command: str) -> dict[str, Any]:
-    """Tables (Markdown, CSV) and figures from whatever evaluations exist."""
+                  preset_name: str, command: str, variant: Variant = Variant()) -> dict[str, Any]:
+    """Tables (Markdown, CSV) and figures from whatever evaluations exist; a variant's settings
+    are named in every table's footer and figure's title."""
     from rtmr.eval.runs import machine
     from rtmr.eval.tables import ENV_TITLES, csv_table, markdown_table, metric_panels, runs_csv
     from rtmr.io import atomic_write
@@ -142,7 +143,9 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         if not results[env]:
             continue
         n = sorted({len(v) for v in results[env].values()})
-        footer = (
+        changed = f"Variant: {variant.describe()} in every run. " if variant != Variant() else ""
+        setting = f"\n{variant.describe()}" if variant != Variant() else ""
+        footer = changed + (
             f"Preset `{preset_name}`, seeds {seeds[0]}–{seeds[-1]} ({'/'.join(map(str, n))} per method), "
             f"{episodes} evaluation episodes per seed at δ = {delay}, "
             f"{'deterministic' if deterministic else 'sampled (stochastic)'} policy; "
@@ -159,11 +162,11 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
         mode = "deterministic" if deterministic else "sampled"
         plot_metrics(*metric_panels(env, results[env]), str(folder / "metrics.png"),
                      f"{title}: mean ± 95% CI over seeds\npreset {preset_name}, {episodes} episodes/seed, δ = {delay}, "
-                     f"{mode} policy")
+                     f"{mode} policy{setting}")
         if curves[env]:
             plot_learning_curves(curves[env], str(folder / "learning_curves.png"),
                                  f"{title}: learning curves (band: min–max over seeds)\npreset {preset_name}; "
-                                 "in-training evaluations run at the stage's δ",
+                                 f"in-training evaluations run at the stage's δ{setting}",
                                  stage_boundaries=_stage_starts(out, env))
         sections.append(md)
     if sections:
@@ -223,7 +226,7 @@ def reproduce(
             ``out``: a folder holding runs of another configuration is refused.
     """
     from rtmr.eval.cluster import ray_options
-    from rtmr.eval.runs import Variant, check_folder, evaluate_run, evaluation_path, parse_delay, spec_config
+    from rtmr.eval.runs import check_folder, evaluate_run, evaluation_path, parse_delay, spec_config
     from rtmr.train.environment import build_env
     from rtmr.train.presets import check_preset
 
@@ -252,7 +255,7 @@ def reproduce(
     pending = [s for s in specs if not evaluation_path(s.folder(root), delay, episodes, deterministic).exists()]
     if tables_only:
         print(f"tables only: {len(pending)} of {len(specs)} runs are not evaluated yet and are left out.")
-        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command, variant)
         print(f"tables and figures written under {root}")
         return
     to_train = [s for s in pending if not (s.folder(root) / TRAINED).exists()]
@@ -277,7 +280,7 @@ def reproduce(
         trained = {s for s in pending if s not in steps}
         runs = run_on_ray(cluster, root.resolve(), pending, trained, steps, preset, delay, episodes, eval_batch,
                           deterministic, progress, variant)
-        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+        write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command, variant)
         print(f"tables and figures written under {root}")
         failed = [r.block.label for r in runs if r.state == "failed"]
         if failed:
@@ -300,5 +303,5 @@ def reproduce(
         print(f"{label}: evaluating {episodes} episodes at δ = {delay} ({mode} policy)", flush=True)
         evaluate_run(folder, episodes=episodes, delay=delay, batch=eval_batch, deterministic=deterministic,
                      progress=False)
-    write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command)
+    write_outputs(root, env_names, method_names, seed_list, delay, episodes, preset, command, variant)
     print(f"tables and figures written under {root}")

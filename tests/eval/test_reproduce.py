@@ -124,6 +124,12 @@ def test_tables_only_tabulates_what_is_evaluated_and_trains_nothing(tmp_path):
     table = (out / "warehouse" / "table.md").read_text()
     assert "| Full Method | 60.00 ± " in table and "| Freeze While Planning | 25.00% |" in table
     assert "1/2 per method" in table
+    assert "Variant" not in table and runs[1].endswith(",20,true")  # the evaluation's δ and mode
+    # a variant's tables say which settings every run had
+    reproduce(env="warehouse", preset="smoke", seeds=2, methods="full,freeze", out=str(out), tables_only=True,
+              plan_cost=0.05, options=("view_size=16",))
+    table = (out / "warehouse" / "table.md").read_text()
+    assert "Variant: r^p = 0.05, view_size=16 in every run." in table
 
 
 def test_the_number_of_seeds_defaults_to_the_presets(tmp_path, capsys):
