@@ -38,7 +38,7 @@ import pytest
         (("render", "--env", "nope"), "nope"),
         (("reproduce", "--methods", "bogus", "--out", "OUT"), "bogus"),
         (("train", "--env", "warehouse", "--num-envs", "0", "--out", "OUT"), "num_envs=0"),
-        (("compare", "RUN", "--against", "full", "--out", "OUT"), "no warehouse/ runs"),
+        (("compare", "RUN", "--against", "full", "--out", "OUT"), "nor a folder with warehouse/ runs"),
         (("render", "--options", "bogus=1", "--out", "OUT.gif"), "bogus"),
     ],
 )
