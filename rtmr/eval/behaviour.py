@@ -358,11 +358,7 @@ def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.nd
 def _last_wait(records: Records) -> np.ndarray:
     """[E] w_t on each episode's last step (> 0: it ended while a plan was in progress; for
     Freeze, while standing still by the method's rule)."""
-    s = records.steps
-    last = np.r_[s["episode"][1:] != s["episode"][:-1], True]
-    out = np.zeros(len(records.episodes["episode"]), np.int64)
-    out[s["episode"][last]] = s["wait"][last]
-    return out
+    return records.steps["wait"][np.cumsum(records.episodes["length"]) - 1]  # rows: episodes in order
 
 
 def summarise(records: Records) -> dict[str, Any]:

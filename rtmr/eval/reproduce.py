@@ -137,15 +137,15 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
 
     deterministic = deterministic_eval(preset_name)
     results, curves = collect(out, envs, methods, seeds, delay, episodes, deterministic)
+    settings = variant.describe() if variant != Variant() else ""
+    setting = f"\n{settings}" if settings else ""  # a third title line
     host = machine()
     sections = []
     for env in envs:
         if not results[env]:
             continue
         n = sorted({len(v) for v in results[env].values()})
-        changed = f"Variant: {variant.describe()} in every run. " if variant != Variant() else ""
-        setting = f"\n{variant.describe()}" if variant != Variant() else ""
-        footer = changed + (
+        footer = (f"Variant: {settings} in every run. " if settings else "") + (
             f"Preset `{preset_name}`, seeds {seeds[0]}–{seeds[-1]} ({'/'.join(map(str, n))} per method), "
             f"{episodes} evaluation episodes per seed at δ = {delay}, "
             f"{'deterministic' if deterministic else 'sampled (stochastic)'} policy; "

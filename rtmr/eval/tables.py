@@ -105,8 +105,13 @@ def runs_csv(env: str, results: Mapping[str, Sequence[Mapping[str, float]]], del
         for summary in sorted(results[method], key=lambda s: s.get("seed", 0)):
             writer.writerow([env, method, summary.get("seed", ""),
                              *(f"{float(summary[k]):.6g}" if k in summary else "" for k in RUN_COLUMNS),
-                             delay, str(bool(deterministic)).lower()])
+                             delay, _mode_cell(deterministic)])
     return out.getvalue()
+
+
+def _mode_cell(deterministic: bool) -> str:
+    """The ``deterministic`` column of a per-run table: ``true`` or ``false``."""
+    return "true" if deterministic else "false"
 
 
 def read_runs_csv(path: str | os.PathLike, env: str, method: str, delay: str, episodes: int,
@@ -128,7 +133,7 @@ def read_runs_csv(path: str | os.PathLike, env: str, method: str, delay: str, ep
         raise ConfigError(f"{os.fspath(path)!r} is not allowed: it is not a per-run table written by rtmr reproduce "
                           f"(no {', '.join(sorted(missing))} column)")
     out: dict[int, dict] = {}
-    mode = str(bool(deterministic)).lower()
+    mode = _mode_cell(deterministic)
     for row in rows:
         if (row["env"], row["method"]) != (env, method) or int(float(row["episodes"])) != episodes:
             continue
