@@ -21,6 +21,7 @@ SUBCOMMANDS = {
     "evaluate": "rtmr.eval.commands:evaluate",
     "reproduce": "rtmr.eval.commands:reproduce",
     "compare": "rtmr.eval.compare:compare",
+    "table": "rtmr.eval.combine:table",
     "analyze": "rtmr.eval.analyze:analyze",
 }
 

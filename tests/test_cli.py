@@ -9,7 +9,7 @@ def run(*args):
 def test_help_lists_every_subcommand():
     out = run("--help")
     assert out.returncode == 0
-    for name in ("demo", "render", "train", "evaluate", "reproduce", "compare", "analyze"):
+    for name in ("demo", "render", "train", "evaluate", "reproduce", "compare", "table", "analyze"):
         assert name in out.stdout
 
 
@@ -39,6 +39,7 @@ import pytest
         (("reproduce", "--methods", "bogus", "--out", "OUT"), "bogus"),
         (("train", "--env", "warehouse", "--num-envs", "0", "--out", "OUT"), "num_envs=0"),
         (("compare", "RUN", "--against", "full", "--out", "OUT"), "nor a folder with warehouse/ runs"),
+        (("table", "RUN", "--out", "OUT"), "nor a folder with warehouse/ runs"),
         (("render", "--options", "bogus=1", "--out", "OUT.gif"), "bogus"),
     ],
 )

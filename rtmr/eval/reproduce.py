@@ -126,14 +126,35 @@ def _stage_starts(out: Path, env: str) -> list[float]:
     return []
 
 
+def write_tables(folder: Path, env: str, results: dict[str, list[dict[str, float]]], delay: str,
+                 deterministic: bool, footer: str, figure_title: str) -> str:
+    """One environment's table (``table.md``, ``table.csv``), per-run table (``runs.csv``) and bar
+    chart (``metrics.png``) in ``folder``, from {method: [per-seed summaries with "seed"]}.
+
+    Returns:
+        The Markdown table.
+    """
+    from rtmr.eval.tables import csv_table, markdown_table, metric_panels, runs_csv
+    from rtmr.io import atomic_write
+    from rtmr.viz.plots import plot_metrics
+
+    md = markdown_table(env, results, footer)
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write(folder / "table.md", md.encode())
+    atomic_write(folder / "table.csv", csv_table(env, results).encode())
+    atomic_write(folder / "runs.csv", runs_csv(env, results, delay, deterministic).encode())
+    plot_metrics(*metric_panels(env, results), str(folder / "metrics.png"), figure_title)
+    return md
+
+
 def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[int], delay: str, episodes: int,
                   preset_name: str, command: str, variant: Variant = Variant()) -> dict[str, Any]:
     """Tables (Markdown, CSV) and figures from whatever evaluations exist; a variant's settings
     are named in every table's footer and figure's title."""
     from rtmr.eval.runs import machine
-    from rtmr.eval.tables import ENV_TITLES, csv_table, markdown_table, metric_panels, runs_csv
+    from rtmr.eval.tables import ENV_TITLES
     from rtmr.io import atomic_write
-    from rtmr.viz.plots import plot_learning_curves, plot_metrics
+    from rtmr.viz.plots import plot_learning_curves
 
     deterministic = deterministic_eval(preset_name)
     results, curves = collect(out, envs, methods, seeds, delay, episodes, deterministic)
@@ -152,17 +173,12 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
             f"mean ± 95% Student-t half-width over seeds. Machine: {host}. Paper columns: 20 seeds, "
             "2048 episodes, 5×10^7 training steps."
         )
-        md = markdown_table(env, results[env], footer)
         folder = out / env
-        folder.mkdir(parents=True, exist_ok=True)
-        atomic_write(folder / "table.md", md.encode())
-        atomic_write(folder / "table.csv", csv_table(env, results[env]).encode())
-        atomic_write(folder / "runs.csv", runs_csv(env, results[env], delay, deterministic).encode())
         title = ENV_TITLES.get(env, env)
         mode = "deterministic" if deterministic else "sampled"
-        plot_metrics(*metric_panels(env, results[env]), str(folder / "metrics.png"),
-                     f"{title}: mean ± 95% CI over seeds\npreset {preset_name}, {episodes} episodes/seed, δ = {delay}, "
-                     f"{mode} policy{setting}")
+        md = write_tables(folder, env, results[env], delay, deterministic, footer,
+                          f"{title}: mean ± 95% CI over seeds\npreset {preset_name}, {episodes} episodes/seed, "
+                          f"δ = {delay}, {mode} policy{setting}")
         if curves[env]:
             plot_learning_curves(curves[env], str(folder / "learning_curves.png"),
                                  f"{title}: learning curves (band: min–max over seeds)\npreset {preset_name}; "

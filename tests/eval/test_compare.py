@@ -1,6 +1,5 @@
 """rtmr compare: paired differences over seeds, with Student-t intervals, from evaluation files."""
 
-import json
 import math
 
 import numpy as np
@@ -9,15 +8,7 @@ from scipy import stats
 
 from rtmr.core.validation import ConfigError
 from rtmr.eval.compare import compare, pair
-from rtmr.eval.runs import RunSpec, evaluation_path
-
-
-def write_eval(out, method, seed, success, timeout, plans=2.0, episodes=16):
-    folder = RunSpec("warehouse", method, seed).folder(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    summary = {"success_rate": success, "collision_rate": 1 - success - timeout, "timeout_rate": timeout,
-               "plans_per_episode": plans}
-    evaluation_path(folder, "20", episodes).write_text(json.dumps({"seeds": [{"seed": seed, "summary": summary}]}))
+from rtmr.testing.runs import fake_evaluation as write_eval
 
 
 def test_two_reproductions_are_compared_seed_by_seed(tmp_path, capsys):
