@@ -46,24 +46,15 @@ def table(
     Returns:
         {method: [per-seed summaries, each with its "seed"]}.
     """
-    from rtmr.eval.compare import merged
-    from rtmr.eval.reproduce import parse_envs, parse_methods, write_tables
-    from rtmr.eval.runs import parse_delay
+    from rtmr.eval.compare import check_sources, merged, parse_query
+    from rtmr.eval.reproduce import write_tables
     from rtmr.eval.tables import ENV_TITLES
 
-    env_names = parse_envs(env)
-    if len(env_names) != 1:
-        raise ConfigError(f"env={env!r} is not allowed: tabulate one environment at a time (warehouse or evade)")
-    (env_name,) = env_names
-    parse_delay(delay)
-    names = parse_methods(methods)
+    env_name, names = parse_query(env, delay, methods, "tabulate")
     if not sources:
         raise ConfigError("sources=() is not allowed: name at least one reproduction folder or runs.csv")
     paths = [Path(s) for s in sources]
-    for source in paths:
-        if not (source.is_file() or (source / env_name).is_dir()):
-            raise ConfigError(f"sources={str(source)!r} is not allowed: it is neither a runs.csv nor a folder with "
-                              f"{env_name}/ runs")
+    check_sources(paths, env_name, "sources")
     target = Path(out).resolve()
     for source in paths:
         held = source.resolve()

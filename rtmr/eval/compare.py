@@ -64,6 +64,30 @@ def per_seed(source: Path, env: str, method: str, delay: str, episodes: int, det
     return out
 
 
+def parse_query(env: str, delay: str, methods: str, verb: str) -> tuple[str, list[str]]:
+    """The one environment and the methods that a comparison or a table is over, ``delay`` checked.
+
+    Raises:
+        ConfigError: more than one environment, an unknown one, a bad δ or an unknown method.
+    """
+    from rtmr.eval.reproduce import parse_envs, parse_methods
+    from rtmr.eval.runs import parse_delay
+
+    env_names = parse_envs(env)
+    if len(env_names) != 1:
+        raise ConfigError(f"env={env!r} is not allowed: {verb} one environment at a time (warehouse or evade)")
+    parse_delay(delay)
+    return env_names[0], parse_methods(methods)
+
+
+def check_sources(sources: list[Path], env: str, flag: str) -> None:
+    """Refuse a source that is neither a per-run table nor a folder with ``env``'s runs."""
+    for source in sources:
+        if not (source.is_file() or (source / env).is_dir()):
+            raise ConfigError(f"{flag}={str(source)!r} is not allowed: it is neither a runs.csv nor a folder with "
+                              f"{env}/ runs")
+
+
 def merged(sources: list[Path], env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
     """The seeds of several sources together; a seed that two sources give different numbers for
     is refused (which of them is meant cannot be told)."""
@@ -137,26 +161,17 @@ def compare(
     Returns:
         [(method, [Paired per metric])] for the methods that have paired seeds.
     """
-    from rtmr.eval.reproduce import parse_envs, parse_methods
-    from rtmr.eval.runs import parse_delay
+    from rtmr.eval.reproduce import parse_methods
 
     if (other is None) == (against is None):
         raise ConfigError("other and against are not allowed together or both missing: give a second "
                           "reproduction (BASE OTHER) or a method to compare against (BASE --against METHOD)")
-    env_names = parse_envs(env)
-    if len(env_names) != 1:
-        raise ConfigError(f"env={env!r} is not allowed: compare one environment at a time (warehouse or evade)")
-    (env_name,) = env_names
-    parse_delay(delay)
-    names = parse_methods(methods)
+    env_name, names = parse_query(env, delay, methods, "compare")
     root = Path(base)
     second = Path(other) if other is not None else root
     firsts = [root, *map(Path, include)]
     seconds = [second] if other is not None else firsts
-    for source in {*firsts, second}:
-        if not (source.is_file() or (source / env_name).is_dir()):
-            raise ConfigError(f"base/other/include={str(source)!r} is not allowed: it is neither a runs.csv nor a "
-                              f"folder with {env_name}/ runs")
+    check_sources([*firsts, second], env_name, "base/other/include")
     if against is not None:
         parse_methods(against)
         reference = merged(firsts, env_name, against, delay, episodes, not stochastic)
