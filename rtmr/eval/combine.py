@@ -77,8 +77,9 @@ def table(
               + f"Seeds: {seeds_text}. {episodes} evaluation episodes per seed at δ = {delay}, {mode} policy; "
               f"mean ± 95% Student-t half-width over seeds. Sources: {', '.join(f'`{s}`' for s in sources)}. "
               "Paper columns: 20 seeds, 2048 episodes, 5×10^7 training steps.")
+    shown = note.strip().replace("`", "")  # no Markdown in a figure's title
     title = (f"{ENV_TITLES.get(env_name, env_name)}: mean ± 95% CI over seeds\n{episodes} episodes/seed, "
-             f"δ = {delay}, {mode.split(' ')[0]} policy" + (f"\n{note.strip()}" if note.strip() else ""))
+             f"δ = {delay}, {mode.split(' ')[0]} policy" + (f"\n{shown}" if shown else ""))
     md = write_tables(Path(out) / env_name, env_name, results, delay, deterministic, footer, title)
     print(md, end="")
     return results
