@@ -48,7 +48,7 @@ def table(
     """
     from rtmr.eval.compare import check_sources, merged, parse_query
     from rtmr.eval.reproduce import write_tables
-    from rtmr.eval.tables import ENV_TITLES
+    from rtmr.eval.tables import ENV_TITLES, PAPER_COLUMNS_NOTE
 
     env_name, names = parse_query(env, delay, methods, "tabulate")
     if not sources:
@@ -71,15 +71,17 @@ def table(
     if not results:
         raise ConfigError(f"no evaluations of {env_name} at δ = {delay} over {episodes} episodes "
                           f"({'sampled' if stochastic else 'deterministic'}) in {', '.join(map(str, paths))}")
-    mode = "deterministic" if deterministic else "sampled (stochastic)"
-    seeds_text = "; ".join(f"{method} {','.join(str(int(s['seed'])) for s in rows)}" for method, rows in results.items())
-    footer = ((f"{note.strip()} " if note.strip() else "")
-              + f"Seeds: {seeds_text}. {episodes} evaluation episodes per seed at δ = {delay}, {mode} policy; "
-              f"mean ± 95% Student-t half-width over seeds. Sources: {', '.join(f'`{s}`' for s in sources)}. "
-              "Paper columns: 20 seeds, 2048 episodes, 5×10^7 training steps.")
-    shown = note.strip().replace("`", "")  # no Markdown in a figure's title
+    note = note.strip()
+    policy = "deterministic" if deterministic else "sampled"
+    seeds_text = "; ".join(f"{method} {','.join(str(int(s['seed'])) for s in rows)}"
+                           for method, rows in results.items())
+    footer = ((f"{note} " if note else "")
+              + f"Seeds: {seeds_text}. {episodes} evaluation episodes per seed at δ = {delay}, "
+              f"{'deterministic' if deterministic else 'sampled (stochastic)'} policy; mean ± 95% Student-t "
+              f"half-width over seeds. Sources: {', '.join(f'`{s}`' for s in sources)}. {PAPER_COLUMNS_NOTE}")
+    shown = note.replace("`", "")  # no Markdown in a figure's title
     title = (f"{ENV_TITLES.get(env_name, env_name)}: mean ± 95% CI over seeds\n{episodes} episodes/seed, "
-             f"δ = {delay}, {mode.split(' ')[0]} policy" + (f"\n{shown}" if shown else ""))
+             f"δ = {delay}, {policy} policy" + (f"\n{shown}" if shown else ""))
     md = write_tables(Path(out) / env_name, env_name, results, delay, deterministic, footer, title)
     print(md, end="")
     return results

@@ -152,7 +152,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
     """Tables (Markdown, CSV) and figures from whatever evaluations exist; a variant's settings
     are named in every table's footer and figure's title."""
     from rtmr.eval.runs import machine
-    from rtmr.eval.tables import ENV_TITLES
+    from rtmr.eval.tables import ENV_TITLES, PAPER_COLUMNS_NOTE
     from rtmr.io import atomic_write
     from rtmr.viz.plots import plot_learning_curves
 
@@ -170,8 +170,7 @@ def write_outputs(out: Path, envs: list[str], methods: list[str], seeds: list[in
             f"Preset `{preset_name}`, seeds {seeds[0]}–{seeds[-1]} ({'/'.join(map(str, n))} per method), "
             f"{episodes} evaluation episodes per seed at δ = {delay}, "
             f"{'deterministic' if deterministic else 'sampled (stochastic)'} policy; "
-            f"mean ± 95% Student-t half-width over seeds. Machine: {host}. Paper columns: 20 seeds, "
-            "2048 episodes, 5×10^7 training steps."
+            f"mean ± 95% Student-t half-width over seeds. Machine: {host}. {PAPER_COLUMNS_NOTE}"
         )
         folder = out / env
         title = ENV_TITLES.get(env, env)

@@ -19,6 +19,8 @@ COLUMNS = (
     ("plans_per_episode", "Plans/Ep. ↓", 1.0, ""),
 )
 ENV_TITLES = {"warehouse": "Warehouse", "evade": "Evade"}
+#: The last sentence of every table's footer: what the paper's columns are over.
+PAPER_COLUMNS_NOTE = "Paper columns: 20 seeds, 2048 episodes, 5×10^7 training steps."
 
 
 def aggregate(per_seed: Sequence[Mapping[str, float]]) -> dict[str, Estimate]:

@@ -16,7 +16,7 @@ def fake_evaluation(out: str | Path, method: str, seed: int, success: float, tim
 
     folder = RunSpec(env, method, seed).folder(Path(out))
     folder.mkdir(parents=True, exist_ok=True)
-    summary = {"episodes": float(episodes), "success_rate": success, "collision_rate": 1 - success - timeout, "timeout_rate": timeout,
-               "plans_per_episode": plans}
+    summary = {"episodes": float(episodes), "success_rate": success, "collision_rate": 1 - success - timeout,
+               "timeout_rate": timeout, "plans_per_episode": plans}
     evaluation_path(folder, delay, episodes).write_text(json.dumps({"seeds": [{"seed": seed, "summary": summary}]}))
     return folder

@@ -15,8 +15,8 @@ ROW = {"collision_rate": 0.1, "timeout_rate": 0.0, "plans_per_episode": 3.0, "pl
 
 
 def published(path, method, successes):
-    path.write_text(runs_csv("warehouse", {method: [{**ROW, "seed": s, "success_rate": v} for s, v in successes.items()]},
-                             "20", True))
+    rows = [{**ROW, "seed": s, "success_rate": v} for s, v in successes.items()]
+    path.write_text(runs_csv("warehouse", {method: rows}, "20", True))
     return path
 
 
@@ -44,6 +44,7 @@ def test_seeds_of_a_published_table_and_a_new_folder_make_one_table(tmp_path, ca
         assert [s["seed"] for s in again[method]] == [s["seed"] for s in rows]
         for key in ("success_rate", "collision_rate", "plans_per_episode"):
             assert [s[key] for s in again[method]] == pytest.approx([s[key] for s in rows])
+
 
 def test_table_refuses_conflicts_missing_sources_and_an_out_that_holds_a_source(tmp_path):
     old = published(tmp_path / "runs.csv", "full", {0: 0.90})
