@@ -7,6 +7,12 @@ compared seed by seed (training seed k against training seed k) on the same eval
 For every metric: both means, the mean of the per-seed differences with its 95 % Student-t
 half-width, and whether the interval leaves out 0 (the difference is beyond the noise of those
 seeds) or not.
+
+With ``by="episode"`` the pairs are (seed, evaluation episode) instead: the per-episode outcomes of
+the evaluation files, episode i of seed k against episode i of seed k. Its interval is over
+episodes, so it says how surely these trained policies differ on the evaluation's episode
+distribution, not how surely the methods differ over training seeds; it is the one interval a
+single seed per method has (the paper-scale runs).
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
@@ -39,7 +45,8 @@ class Paired:
     base: float
     other: float
     difference: float
-    half_width: float  # nan with one seed
+    half_width: float  # nan with one seed (by seed)
+    pairs: int = 0  # how many values the interval is over: seeds, or (seed, episode) pairs
 
     @property
     def beyond_noise(self) -> bool | None:
@@ -61,6 +68,37 @@ def per_seed(source: Path, env: str, method: str, delay: str, episodes: int, det
     out = {}
     for run in sorted((source / env / method).glob("seed*")):
         out.update(evaluated_seeds(run, delay, episodes, deterministic))
+    return out
+
+
+def per_episode(source: Path, env: str, method: str, delay: str, episodes: int,
+                deterministic: bool) -> dict[int, dict]:
+    """{seed: {summary key: [value per evaluation episode]}} of one reproduction's folder at (δ,
+    episodes, mode), for the metrics compared (``METRICS``); per-run tables hold no episodes.
+
+    Raises:
+        ConfigError: ``source`` is a table, or an evaluation file has no per-episode outcomes.
+    """
+    import json
+
+    from rtmr.core.vector import summary_name
+    from rtmr.eval.runs import evaluation_path
+
+    if source.is_file():
+        raise ConfigError(f"source={str(source)!r} is not allowed with by='episode': a runs.csv holds no "
+                          "per-episode outcomes; give the reproduction's folder")
+    wanted = {key for key, _, _ in METRICS}
+    out = {}
+    for run in sorted((source / env / method).glob("seed*")):
+        path = evaluation_path(run, delay, episodes, deterministic)
+        if not path.exists():
+            continue
+        for seed in json.loads(path.read_text())["seeds"]:
+            logs = {summary_name(k): v for k, v in seed.get("episodes", {}).items() if summary_name(k) in wanted}
+            if set(logs) != wanted:
+                raise ConfigError(f"by='episode' is not allowed for {path}: it holds no per-episode outcomes "
+                                  f"of {sorted(wanted - set(logs))}")
+            out[int(seed["seed"])] = logs
     return out
 
 
@@ -88,14 +126,22 @@ def check_sources(sources: list[Path], env: str, flag: str) -> None:
                               f"{env}/ runs")
 
 
-def merged(sources: list[Path], env: str, method: str, delay: str, episodes: int, deterministic: bool) -> dict[int, dict]:
-    """The seeds of several sources together; a seed that two sources give different numbers for
-    is refused (which of them is meant cannot be told)."""
+def _same(a: float | list[float], b: float | list[float]) -> bool:
+    a, b = (a, b) if isinstance(a, list) else ([a], [b])
+    return len(a) == len(b) and all(math.isclose(x, y, rel_tol=1e-5, abs_tol=1e-6) for x, y in zip(a, b))
+
+
+def merged(sources: list[Path], env: str, method: str, delay: str, episodes: int, deterministic: bool,
+           by: str = "seed") -> dict[int, dict]:
+    """The seeds of several sources together (their summaries, or with ``by="episode"`` their
+    per-episode outcomes); a seed that two sources give different numbers for is refused (which of
+    them is meant cannot be told)."""
+    read = per_episode if by == "episode" else per_seed
     out: dict[int, dict] = {}
     origin: dict[int, Path] = {}
     for source in sources:
-        for seed, summary in per_seed(source, env, method, delay, episodes, deterministic).items():
-            if seed in out and any(not math.isclose(out[seed][k], summary[k], rel_tol=1e-5, abs_tol=1e-6)
+        for seed, summary in read(source, env, method, delay, episodes, deterministic).items():
+            if seed in out and any(not _same(out[seed][k], summary[k])
                                    for k, _, _ in METRICS if k in summary and k in out[seed]):
                 raise ConfigError(f"include={str(source)!r} is not allowed: its {env} {method} seed {seed} differs "
                                   f"from the one in {origin[seed]}")
@@ -105,21 +151,33 @@ def merged(sources: list[Path], env: str, method: str, delay: str, episodes: int
 
 
 def pair(base: dict[int, dict], other: dict[int, dict], metric: str, scale: float = 1.0) -> Paired | None:
-    """``metric`` of the seeds in both ``base`` and ``other`` (None if they share none)."""
+    """``metric`` of the seeds in both ``base`` and ``other`` (None if they share none). Values
+    that are lists (per-episode outcomes) are paired element by element within each seed."""
     seeds = sorted(set(base) & set(other))
     if not seeds:
         return None
-    a = [base[s][metric] * scale for s in seeds]
-    b = [other[s][metric] * scale for s in seeds]
+    a, b = [], []
+    for s in seeds:
+        x, y = base[s][metric], other[s][metric]
+        if isinstance(x, list):
+            if len(x) != len(y):
+                raise ConfigError(f"seed {s} is not allowed: its evaluations hold {len(x)} and {len(y)} episodes")
+            a += x
+            b += y
+        else:
+            a.append(x)
+            b.append(y)
+    a = [v * scale for v in a]
+    b = [v * scale for v in b]
     diff = mean_ci([y - x for x, y in zip(a, b)])
-    return Paired(metric, tuple(seeds), sum(a) / len(a), sum(b) / len(b), diff.mean, diff.half_width)
+    return Paired(metric, tuple(seeds), sum(a) / len(a), sum(b) / len(b), diff.mean, diff.half_width, len(a))
 
 
 def _cell(p: Paired, scale: float) -> str:
     digits = 1 if scale == 100.0 else 2
     change = f"{round(p.difference, digits) + 0.0:+.{digits}f}"  # + 0.0: no "-0.0"
     if p.beyond_noise is None:
-        return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({change}, one seed)"
+        return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({change}, one seed; --by episode gives an interval)"
     mark = "**" if p.beyond_noise else ""
     return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({mark}{change} ± {p.half_width:.{digits}f}{mark})"
 
@@ -134,6 +192,7 @@ def compare(
     episodes: int = 2048,
     stochastic: bool = False,
     include: tuple[str, ...] = (),
+    by: Literal["seed", "episode"] = "seed",
     out: str | None = None,
     echo: bool = True,
 ) -> list[tuple[str, list[Paired]]]:
@@ -155,6 +214,9 @@ def compare(
         include: further folders or tables whose seeds join BASE's (e.g. the published seeds 0-2
             of a method beside a new folder's seeds 3-4); a seed given different numbers by two
             of them is refused.
+        by: "seed" pairs training seeds (the interval is over seeds); "episode" pairs each seed's
+            evaluation episodes (the interval is over episodes: how surely these trained policies
+            differ, not the methods; for one seed per method). "episode" needs folders, not tables.
         out: also write the table (Markdown) here.
         echo: print the table (False: only return the numbers).
 
@@ -172,9 +234,11 @@ def compare(
     firsts = [root, *map(Path, include)]
     seconds = [second] if other is not None else firsts
     check_sources([*firsts, second], env_name, "base/other/include")
+    if by not in ("seed", "episode"):
+        raise ConfigError(f"by={by!r} is not allowed: it must be 'seed' or 'episode'")
     if against is not None:
         parse_methods(against)
-        reference = merged(firsts, env_name, against, delay, episodes, not stochastic)
+        reference = merged(firsts, env_name, against, delay, episodes, not stochastic, by)
         if not reference:
             raise ConfigError(f"against={against!r} is not allowed: {', '.join(map(str, firsts))} hold no {against} "
                               f"evaluation at δ = {delay} over {episodes} episodes")
@@ -182,15 +246,15 @@ def compare(
     for method in names:
         if against is not None and method == against:
             continue
-        a = reference if against is not None else merged(firsts, env_name, method, delay, episodes, not stochastic)
-        b = merged(seconds, env_name, method, delay, episodes, not stochastic)
+        a = reference if against is not None else merged(firsts, env_name, method, delay, episodes, not stochastic, by)
+        b = merged(seconds, env_name, method, delay, episodes, not stochastic, by)
         pairs = [pair(a, b, key, scale) for key, _, scale in METRICS]
         if pairs[0] is not None:
             rows.append((method, pairs))
     if not rows:
         raise ConfigError(f"no paired evaluations at δ = {delay} over {episodes} episodes "
                           f"({'sampled' if stochastic else 'deterministic'}) under {root} and {second}")
-    text = markdown(rows, " + ".join(map(str, firsts)), other, against, env, delay, episodes, stochastic)
+    text = markdown(rows, " + ".join(map(str, firsts)), other, against, env, delay, episodes, stochastic, by)
     if echo:
         print(text, end="")
     if out is not None:
@@ -203,15 +267,23 @@ def compare(
 
 
 def markdown(rows: list[tuple[str, list[Paired]]], base: str, other: str | None, against: str | None, env: str,
-             delay: str, episodes: int, stochastic: bool) -> str:
+             delay: str, episodes: int, stochastic: bool, by: str = "seed") -> str:
     """The comparison as a Markdown table with a line saying how to read it."""
     from rtmr.train.methods import method_label
 
     what = f"`{base}` → `{other}`" if other is not None else f"{method_label(against)} → each method, in `{base}`"
-    head = (f"Paired by seed, {env}, δ = {delay}, {episodes} episodes per seed, "
-            f"{'sampled' if stochastic else 'deterministic'} policy: {what}. Each cell: both means, then "
-            "(the mean per-seed difference ± its 95 % Student-t half-width); **bold**: the interval leaves "
-            "out 0, so the difference is beyond the noise of these seeds.\n\n")
+    if by == "episode":
+        how = ("Paired by evaluation episode (episode i of seed k against episode i of seed k), "
+               f"{env}, δ = {delay}, {episodes} episodes per seed")
+        reading = ("(the mean per-episode difference ± its 95 % Student-t half-width over the episodes); **bold**: "
+                   "the interval leaves out 0, so these trained policies differ beyond the noise of the "
+                   "episodes. The interval says nothing of the noise between training seeds.")
+    else:
+        how = f"Paired by seed, {env}, δ = {delay}, {episodes} episodes per seed"
+        reading = ("(the mean per-seed difference ± its 95 % Student-t half-width); **bold**: the interval leaves "
+                   "out 0, so the difference is beyond the noise of these seeds.")
+    head = (f"{how}, {'sampled' if stochastic else 'deterministic'} policy: {what}. Each cell: both means, then "
+            f"{reading}\n\n")
     lines = ["| method | seeds | " + " | ".join(title for _, title, _ in METRICS) + " |",
              "|---|---|" + "---|" * len(METRICS)]
     for method, pairs in rows:

@@ -123,3 +123,52 @@ def test_compare_refuses_conflicting_seeds_and_tables_it_cannot_read_and_skips_o
     other.write_text("a,b\n1,2\n")
     with pytest.raises(ConfigError, match="not a per-run table"):
         compare(str(other), str(folder), methods="full", episodes=16)
+
+
+def test_one_seed_each_is_compared_episode_by_episode_on_the_same_episodes(tmp_path, capsys):
+    out = tmp_path / "r"
+    write_eval(out, "fixed-clock-20", 0, 12 / 16, 0.0, plans=3.0)  # episodes 0-11 succeed, 12-15 collide
+    write_eval(out, "full", 0, 8 / 16, 2 / 16, plans=2.0)  # 0-7 succeed, 8-13 collide, 14-15 time out
+    rows = dict(compare(str(out), against="fixed-clock-20", episodes=16, by="episode", out=str(tmp_path / "e.md")))
+    success, collision, timeout, plans = rows["full"]
+    d = np.array([0.0] * 8 + [-100.0] * 4 + [0.0] * 4)  # episode by episode, full − Fixed (20)
+    assert success.pairs == 16 and success.seeds == (0,)
+    assert success.difference == pytest.approx(d.mean()) == pytest.approx(-25.0)
+    assert success.half_width == pytest.approx(stats.t.ppf(0.975, 15) * d.std(ddof=1) / 4)
+    assert success.beyond_noise  # -25 ± 24.0: four episodes lost of sixteen
+    t = np.array([0.0] * 14 + [100.0] * 2)
+    assert timeout.difference == pytest.approx(12.5) and not timeout.beyond_noise
+    assert timeout.half_width == pytest.approx(stats.t.ppf(0.975, 15) * t.std(ddof=1) / 4)
+    assert collision.difference == pytest.approx(12.5)
+    assert plans.difference == pytest.approx(-1.0) and plans.half_width == 0.0
+    by_seed = dict(compare(str(out), against="fixed-clock-20", episodes=16, echo=False))["full"][0]
+    assert by_seed.difference == pytest.approx(-25.0) and by_seed.beyond_noise is None  # one seed: no interval
+    text = (tmp_path / "e.md").read_text()
+    assert text == capsys.readouterr().out.rstrip("\n") + "\n"
+    assert "Paired by evaluation episode" in text and "nothing of the noise between training seeds" in text
+
+
+def test_episode_pairing_needs_per_episode_outcomes_from_folders(tmp_path):
+    import json
+
+    from rtmr.eval.runs import evaluation_path
+    from rtmr.eval.tables import runs_csv
+
+    out = tmp_path / "r"
+    write_eval(out, "full", 0, 0.5, 0.0)
+    run = write_eval(out, "freeze", 0, 0.5, 0.0)
+    table = tmp_path / "runs.csv"
+    summary = {"seed": 0, "episodes": 16, "success_rate": 0.5, "collision_rate": 0.5, "timeout_rate": 0.0,
+               "plans_per_episode": 2.0}
+    table.write_text(runs_csv("warehouse", {"full": [summary]}, "20", True))
+    assert dict(compare(str(table), str(out), episodes=16, methods="full", echo=False))  # by seed: read
+    with pytest.raises(ConfigError, match="a runs.csv holds no per-episode outcomes"):
+        compare(str(table), against="full", episodes=16, by="episode")
+    with pytest.raises(ConfigError, match="by='seeds' is not allowed"):
+        compare(str(out), against="full", episodes=16, by="seeds")
+    path = evaluation_path(run, "20", 16)
+    body = json.loads(path.read_text())
+    del body["seeds"][0]["episodes"]
+    path.write_text(json.dumps(body))
+    with pytest.raises(ConfigError, match="holds no per-episode outcomes"):
+        compare(str(out), against="full", episodes=16, by="episode")
