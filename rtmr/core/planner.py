@@ -97,19 +97,24 @@ def bfs_distances(free: jax.Array, start: jax.Array, goal: jax.Array | None = No
     free = free | start_mask
     dist = jnp.where(start_mask, 0, unreached).astype(jnp.int32)
 
-    def not_done(carry):
-        _, frontier, _ = carry
-        going = jnp.any(frontier)
+    def going_on(new: jax.Array) -> jax.Array:
+        """Whether another layer is needed after the layer ``new``: it is not empty and has not
+        reached the goal."""
+        going = jnp.any(new)
         if goal is not None:
-            going &= carry[0][goal[1], goal[0]] == unreached
+            going &= ~new[goal[1], goal[0]]
         return going
 
     def layer(carry):
-        dist, frontier, depth = carry
+        dist, frontier, depth, _ = carry
         new = _dilate(frontier) & free & (dist == unreached)
-        return jnp.where(new, depth + 1, dist), new, depth + 1
+        return jnp.where(new, depth + 1, dist), new, depth + 1, going_on(new)
 
-    dist, _, _ = jax.lax.while_loop(not_done, layer, (dist, start_mask, jnp.int32(0)))
+    # The loop's condition reads a flag that the body computed with the layer (one pass over the
+    # grid per layer, instead of a second one in the condition: 1.3-1.4x faster per plan on
+    # XLA:CPU, docs/performance.md).
+    carry = (dist, start_mask, jnp.int32(0), going_on(start_mask))
+    dist, _, _, _ = jax.lax.while_loop(lambda c: c[3], layer, carry)
     return dist
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rtmr.core.validation import ConfigError
-from rtmr.core.planner import empty_plan, grid_shortest_path
+from rtmr.core.planner import bfs_distances, empty_plan, grid_shortest_path
 
 
 def reference_graph(free):
@@ -63,6 +63,26 @@ def test_matches_bfs_reference_on_random_grids(batched_planner, density):
             check_path(cells, free[i], s, end)
     assert reached_count > n // 3  # the fixture exercises both branches
     assert reached_count < n or density < 0.3
+
+
+def test_bfs_distances_match_the_reference_and_stop_at_the_goal_layer():
+    rng = np.random.default_rng(7)
+    h, w = 10, 13
+    unreached = h * w
+    for _ in range(20):
+        free = rng.random((h, w)) > 0.25
+        start = (int(rng.integers(0, w)), int(rng.integers(0, h)))
+        goal = (int(rng.integers(0, w)), int(rng.integers(0, h)))
+        free[start[1], start[0]] = free[goal[1], goal[0]] = True
+        reachable = nx.single_source_shortest_path_length(reference_graph(free), start)
+        expected = np.full((h, w), unreached)
+        for (x, y), d in reachable.items():
+            expected[y, x] = d
+        whole = np.asarray(bfs_distances(jnp.asarray(free), jnp.asarray(start, jnp.int32)))
+        np.testing.assert_array_equal(whole, expected)
+        stopped = np.asarray(bfs_distances(jnp.asarray(free), jnp.asarray(start, jnp.int32), jnp.asarray(goal, jnp.int32)))
+        last = reachable.get(goal, max(reachable.values()))  # the goal's layer, or all of them
+        np.testing.assert_array_equal(stopped, np.where(expected <= last, expected, unreached))
 
 
 def test_occupied_start_counts_as_free():
