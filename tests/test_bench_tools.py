@@ -34,3 +34,13 @@ def test_compare_exports_a_commit_and_runs_its_own_tree(tmp_path):
     assert (tmp_path / "bench" / "train_throughput.py").exists()
     with pytest.raises(subprocess.CalledProcessError):
         compare.export("no-such-revision", tmp_path / "x")
+
+
+def test_the_plan_cost_benchmark_times_real_plans_and_the_search_alone():
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "plan_cost.py"), "--env", "evade", "--states", "4",
+                          "--repeats", "1", "--chunks", "1", "2"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    body = json.loads(out.stdout)
+    assert body["env"] == "Evade" and body["grid"] == [80, 80]
+    assert [r["plans_per_call"] for r in body["rows"]] == [1, 2]
+    assert all(r["plan_ms_per_plan"] > 0 and r["bfs_ms_per_plan"] > 0 for r in body["rows"])

@@ -1,0 +1,78 @@
+"""Cost of one plan f(s) on real Warehouse-v1 / Evade-v1 states; prints JSON.
+
+The planner runs on delivery, ``plan_chunk`` plans at a time (``rtmr.core.batching.map_where``),
+so it is timed as ``jax.vmap(env.plan)`` over chunks of 1, 2 and 4 freshly reset states (the
+goal's start distance, as at a first request), best of ``--repeats`` passes over ``--states``
+states; ``bfs_ms_per_plan`` is the breadth-first search alone (``bfs_distances`` to the goal) on
+the same grids.
+
+To compare two trees, run it in each (``PYTHONPATH=OTHER_TREE python bench/plan_cost.py``), one
+after the other on an otherwise idle machine.
+
+    python bench/plan_cost.py --env warehouse
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import jax
+import jax.numpy as jnp
+
+import rtmr
+from rtmr.core.planner import bfs_distances
+
+
+def best_ms_per_plan(fn, chunks, plans: int, repeats: int) -> float:
+    for c in chunks:  # compile and warm up
+        jax.block_until_ready(fn(*c))
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for c in chunks:
+            jax.block_until_ready(fn(*c))
+        best = min(best, (time.perf_counter() - t0) / plans)
+    return 1000 * best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", default="warehouse", choices=("warehouse", "evade"))
+    ap.add_argument("--states", type=int, default=32)
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--chunks", type=int, nargs="+", default=[1, 2, 4])
+    args = ap.parse_args()
+
+    env, params = rtmr.make({"warehouse": "Warehouse-v1", "evade": "Evade-v1"}[args.env], delay=20)
+    world = env.env
+    states = [env.reset(jax.random.key(i), params).state.env_state for i in range(args.states)]
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    grids = jax.vmap(lambda s: world.plan_grid(s, params.env))(batch)
+    plan = jax.jit(jax.vmap(lambda s: world.plan(s, params.env)))
+    bfs = jax.jit(jax.vmap(bfs_distances))
+    rows = []
+    for size in args.chunks:
+        n = args.states // size
+        parts = [jax.tree.map(lambda x, i=i: x[i * size:(i + 1) * size], batch) for i in range(n)]
+        grid_parts = [jax.tree.map(lambda x, i=i: x[i * size:(i + 1) * size], grids) for i in range(n)]
+        rows.append({
+            "plans_per_call": size,
+            "plan_ms_per_plan": best_ms_per_plan(plan, [(p,) for p in parts], n * size, args.repeats),
+            "bfs_ms_per_plan": best_ms_per_plan(bfs, grid_parts, n * size, args.repeats),
+        })
+    print(json.dumps({
+        "benchmark": "plan_cost",
+        "env": world.__class__.__name__,
+        "grid": list(grids[0].shape[1:]),
+        "states": args.states,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, jax {jax.__version__} on {jax.devices()[0].platform}",
+        "rows": rows,
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
