@@ -226,6 +226,7 @@ class Run:
         self.progress.log(
             f"eval @ {self.steps(stage, k):,} steps (δ={stage.delay}): "
             + ", ".join(f"{m.split('/')[1]} {v:.3f}" for m, v in mean.items() if m.split("/")[1] in _SHOWN)
+            + f" [{self.progress.position(self.steps(stage, k))}]"
         )
 
     def save(self, stage: StageSchedule, k: int, stage_end: int | None) -> Path:

@@ -80,6 +80,29 @@ class Progress:
                 collision=_rate(metrics, "train/collision_rate"),
             )
 
+    def position(self, steps: int) -> str:
+        """Where the run stands, for log lines (which are all a log file gets): the share of the
+        total done, the steps per second (smoothed over the latest iterations, or since this
+        process started) and the time left at that rate."""
+        sps = self.sps
+        if sps is None:
+            elapsed = time.monotonic() - self.start_time
+            sps = (steps - self.start_steps) / elapsed if elapsed > 0 else 0.0
+        left = max(self.total - steps, 0)
+        eta = "?" if sps <= 0 else _duration(left / sps)
+        return f"{100 * steps / max(self.total, 1):.1f} % of {self.total:,} steps, {sps:,.0f} steps/s, {eta} left"
+
     def close(self) -> None:
         if self.bar is not None:
             self.bar.stop()
+
+
+def _duration(seconds: float) -> str:
+    """12 s, 7 min, 1 h 05 min."""
+    seconds = int(round(seconds))
+    if seconds < 60:
+        return f"{seconds} s"
+    minutes = seconds // 60
+    if minutes < 60:
+        return f"{minutes} min"
+    return f"{minutes // 60} h {minutes % 60:02d} min"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -48,6 +49,8 @@ def test_kill_9_then_resume_continues_exactly(tmp_path, subprocess_env):
     resumed = subprocess.run(_cli(out, "--resume"), env=subprocess_env, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     assert "resuming" in resumed.stderr and (out / "final_eval.json").exists()
+    # a log file sees where the run stands at each evaluation (rich may wrap the line)
+    assert re.search(r"\[\d+\.\d % of 3,840 steps, [\d,]+ steps/s, \d+ (s|min) left\]", " ".join(resumed.stderr.split()))
 
     rows = train_rows(read_records(out))
     # Three stages of 1280 steps, 10 iterations of 128 each: no gap, no repeat.
