@@ -193,11 +193,10 @@ def evaluate_run(
     for index in range(config.num_seeds):
         loaded = load_policy(run_dir, seed_index=index)
         act = make_act(loaded, deterministic=deterministic)
-        report = None
-        if progress:
-            def report(done, total, index=index):
-                print(f"  evaluating {run_dir} seed {config.seed + index}: {done}/{total} episodes", flush=True)
-        result = evaluate(env, params, act, episodes=episodes, batch=batch, progress=report)
+        def report(done, total, index=index):
+            print(f"  evaluating {run_dir} seed {config.seed + index}: {done}/{total} episodes", flush=True)
+
+        result = evaluate(env, params, act, episodes=episodes, batch=batch, progress=report if progress else None)
         seeds.append({"seed": config.seed + index, "summary": result["summary"], "episodes": result["episodes"]})
     keys = seeds[0]["summary"].keys()
     body = {
