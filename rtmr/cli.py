@@ -17,6 +17,7 @@ from rtmr.jax_cache import use_compilation_cache
 SUBCOMMANDS = {
     "demo": "rtmr.demo:demo",
     "render": "rtmr.viz.commands:render",
+    "curves": "rtmr.viz.commands:curves",
     "train": "rtmr.train.commands:train",
     "evaluate": "rtmr.eval.commands:evaluate",
     "reproduce": "rtmr.eval.commands:reproduce",

@@ -9,7 +9,7 @@ def run(*args):
 def test_help_lists_every_subcommand():
     out = run("--help")
     assert out.returncode == 0
-    for name in ("demo", "render", "train", "evaluate", "reproduce", "compare", "table", "analyze"):
+    for name in ("demo", "render", "curves", "train", "evaluate", "reproduce", "compare", "table", "analyze"):
         assert name in out.stdout
 
 
@@ -41,6 +41,9 @@ import pytest
         (("compare", "RUN", "--against", "full", "--out", "OUT"), "nor a folder with warehouse/ runs"),
         (("table", "RUN", "--out", "OUT"), "nor a folder with warehouse/ runs"),
         (("render", "--options", "bogus=1", "--out", "OUT.gif"), "bogus"),
+        (("curves", "RUN", "--out", "OUT.png"), "hold no in-training evaluation of 'success_rate'"),
+        (("curves", "NOPE", "--out", "OUT.png"), "no such run folder"),
+        (("curves", "RUN", "RUN", "--labels", "a", "--out", "OUT.png"), "one label per run"),
     ],
 )
 def test_every_subcommand_reports_a_bad_value_by_name_with_exit_2_and_writes_nothing(tmp_path, args, named):

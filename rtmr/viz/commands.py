@@ -1,8 +1,11 @@
-"""``rtmr render``: draw an episode of a policy in a gridworld to a GIF or a PNG."""
+"""``rtmr render``: draw an episode of a policy in a gridworld to a GIF or a PNG; ``rtmr curves``:
+learning curves of run folders."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
+
+import tyro
 
 from rtmr.core.validation import ConfigError, check_int
 
@@ -80,3 +83,31 @@ def render(
         viewer.save_gif(frames, out)
     metrics = {k: float(v) for k, v in history[-1][0].env_state.__dict__.items() if k in ("success", "collision", "timeout")}
     print(f"wrote {out}: {len(history) - 1} steps, {metrics}")
+
+
+def curves(
+    runs: Annotated[tuple[str, ...], tyro.conf.Positional, tyro.conf.arg(metavar="RUN")],
+    out: str = "curves.png",
+    labels: tuple[str, ...] = (),
+    metric: str = "success_rate",
+    title: str | None = None,
+) -> None:
+    """Learning curves of run folders, from their in-training evaluations (also of runs still training).
+
+    Args:
+        runs: run folders (``rtmr train --out``, or ``OUT/<env>/<method>/seed<k>`` of a reproduction).
+        out: the PNG to write.
+        labels: one legend label per run (default: each folder's name).
+        metric: an evaluation metric: success_rate, collision_rate, timeout_rate, plans_per_episode, ...
+        title: the figure's title.
+    """
+    from pathlib import Path
+
+    from rtmr.viz.plots import plot_runs
+
+    missing = [r for r in runs if not Path(r).is_dir()]
+    if missing:
+        raise ConfigError(f"runs={missing!r} is not allowed: no such run folder")
+    if labels and len(labels) != len(runs):
+        raise ConfigError(f"labels={list(labels)!r} is not allowed: give one label per run ({len(runs)})")
+    print(plot_runs(runs, out, labels or None, metric, title))

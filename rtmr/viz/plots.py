@@ -130,13 +130,16 @@ def plot_learning_curves(
     plt.close(fig)
 
 
-def plot_runs(runs: Sequence[str | Path], path: str | Path, labels: Sequence[str] | None = None,
+def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str] | None = None,
               metric: str = "success_rate", title: str | None = None) -> Path:
     """Learning curves of run folders: each run's in-training evaluations of ``metric`` (``eval/<metric>``
-    in ``metrics.jsonl``), a band over its seeds, with its curriculum's stage boundaries.
+    in ``metrics.jsonl``, e.g. ``success_rate``, ``plans_per_episode``), a band over its seeds, with
+    its curriculum's stage boundaries. A run still training shows what it has recorded so far.
 
-        python -m rtmr.viz.plots RUN [RUN ...] --out curves.png
+        rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode]
     """
+    from rtmr.core.validation import ConfigError
+
     from rtmr.train.records import read_records
 
     labels = list(labels) if labels else [Path(r).name for r in runs]
@@ -149,13 +152,12 @@ def plot_runs(runs: Sequence[str | Path], path: str | Path, labels: Sequence[str
             by_step = {r["step"]: r[f"eval/{metric}"] for r in records
                        if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r}
             steps = sorted(by_step)
-            curves.setdefault(label, []).append((steps, [by_step[s] for s in steps]))
-    plot_learning_curves(curves, str(path), title or "learning curves (band: min–max over seeds)",
+            if steps:
+                curves.setdefault(label, []).append((steps, [by_step[s] for s in steps]))
+    if not curves:
+        raise ConfigError(f"runs={[str(r) for r in runs]!r} is not allowed: they hold no in-training evaluation of "
+                          f"{metric!r} (metrics.jsonl, kind \"eval\")")
+    plot_learning_curves(curves, str(out), title or "learning curves (band: min–max over seeds)",
                          ylabel=f"{metric} (evaluated at each stage's δ)", stage_boundaries=sorted(boundaries))
-    return Path(path)
+    return Path(out)
 
-
-if __name__ == "__main__":
-    import tyro
-
-    tyro.cli(plot_runs)

@@ -1,0 +1,43 @@
+"""rtmr curves: learning curves drawn from run folders' in-training evaluations."""
+
+import json
+
+import pytest
+
+from rtmr.core.validation import ConfigError
+from rtmr.viz.plots import plot_runs
+
+
+def write_records(run, seeds, values, boundary=200):
+    run.mkdir(parents=True)
+    lines = [{"kind": "stage", "step": 0, "stage": 0, "delay": 2, "seed": s, "event": "start"} for s in seeds]
+    lines += [{"kind": "stage", "step": boundary, "stage": 1, "delay": 20, "seed": s, "event": "start"} for s in seeds]
+    for seed, series in zip(seeds, values):
+        lines += [{"kind": "eval", "step": 100 * i, "stage": 0, "delay": 2, "seed": seed, "eval/success_rate": v,
+                   "eval/plans_per_episode": 2 * v} for i, v in enumerate(series)]
+    (run / "metrics.jsonl").write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+
+
+def test_curves_of_runs_with_several_seeds_and_of_a_run_still_training(tmp_path, monkeypatch):
+    from rtmr.viz import plots
+
+    write_records(tmp_path / "a", [0, 1], [[0.1, 0.5, 0.9], [0.2, 0.4, 0.8]])
+    write_records(tmp_path / "b", [0], [[0.0, 0.3]])  # fewer evaluations so far
+    drawn = {}
+    real = plots.plot_learning_curves
+    monkeypatch.setattr(plots, "plot_learning_curves",
+                        lambda curves, path, title, ylabel, stage_boundaries: drawn.update(
+                            curves=curves, ylabel=ylabel, boundaries=stage_boundaries) or real(
+                            curves, path, title, ylabel, stage_boundaries))
+    out = plot_runs([tmp_path / "a", tmp_path / "b"], tmp_path / "c.png", labels=["A", "B"], metric="plans_per_episode")
+    assert out.exists() and out.stat().st_size > 0
+    assert drawn["curves"]["A"] == [([0, 100, 200], [0.2, 1.0, 1.8]), ([0, 100, 200], [0.4, 0.8, 1.6])]
+    assert drawn["curves"]["B"] == [([0, 100], [0.0, 0.6])]
+    assert drawn["boundaries"] == [200] and drawn["ylabel"].startswith("plans_per_episode")
+
+
+def test_a_metric_no_run_recorded_is_refused_by_name(tmp_path):
+    write_records(tmp_path / "a", [0], [[0.1]])
+    with pytest.raises(ConfigError, match="'mean_length'"):
+        plot_runs([tmp_path / "a"], tmp_path / "c.png", metric="mean_length")
+    assert not (tmp_path / "c.png").exists()
