@@ -111,7 +111,7 @@ def bfs_distances(free: jax.Array, start: jax.Array, goal: jax.Array | None = No
         return jnp.where(new, depth + 1, dist), new, depth + 1, going_on(new)
 
     # The loop's condition reads a flag that the body computed with the layer (one pass over the
-    # grid per layer, instead of a second one in the condition: 1.3-1.4x faster per plan on
+    # grid per layer, instead of a second one in the condition: about 1.2x faster per plan on
     # XLA:CPU, docs/performance.md).
     carry = (dist, start_mask, jnp.int32(0), going_on(start_mask))
     dist, _, _, _ = jax.lax.while_loop(lambda c: c[3], layer, carry)

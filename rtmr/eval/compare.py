@@ -79,10 +79,8 @@ def per_episode(source: Path, env: str, method: str, delay: str, episodes: int,
     Raises:
         ConfigError: ``source`` is a table, or an evaluation file has no per-episode outcomes.
     """
-    import json
-
     from rtmr.core.vector import summary_name
-    from rtmr.eval.runs import evaluation_path
+    from rtmr.eval.runs import evaluated_episodes, evaluation_path
 
     if source.is_file():
         raise ConfigError(f"source={str(source)!r} is not allowed with by='episode': a runs.csv holds no "
@@ -90,15 +88,12 @@ def per_episode(source: Path, env: str, method: str, delay: str, episodes: int,
     wanted = {key for key, _, _ in METRICS}
     out = {}
     for run in sorted((source / env / method).glob("seed*")):
-        path = evaluation_path(run, delay, episodes, deterministic)
-        if not path.exists():
-            continue
-        for seed in json.loads(path.read_text())["seeds"]:
-            logs = {summary_name(k): v for k, v in seed.get("episodes", {}).items() if summary_name(k) in wanted}
+        for seed, per_metric in evaluated_episodes(run, delay, episodes, deterministic).items():
+            logs = {summary_name(k): v for k, v in per_metric.items() if summary_name(k) in wanted}
             if set(logs) != wanted:
-                raise ConfigError(f"by='episode' is not allowed for {path}: it holds no per-episode outcomes "
-                                  f"of {sorted(wanted - set(logs))}")
-            out[int(seed["seed"])] = logs
+                raise ConfigError(f"by='episode' is not allowed for {evaluation_path(run, delay, episodes, deterministic)}: "
+                                  f"it holds no per-episode outcomes of {sorted(wanted - set(logs))}")
+            out[seed] = logs
     return out
 
 

@@ -223,10 +223,11 @@ class Run:
         rows = [{f"eval/{m}": float(v[i]) for m, v in result.items()} for i in range(self.config.num_seeds)]
         self.write("eval", stage, k, rows)
         mean = _mean(rows)
+        steps = self.steps(stage, k)
         self.progress.log(
-            f"eval @ {self.steps(stage, k):,} steps (δ={stage.delay}): "
+            f"eval @ {steps:,} steps (δ={stage.delay}): "
             + ", ".join(f"{m.split('/')[1]} {v:.3f}" for m, v in mean.items() if m.split("/")[1] in _SHOWN)
-            + f" [{self.progress.position(self.steps(stage, k))}]"
+            + f" [{self.progress.position(steps)}]"
         )
 
     def save(self, stage: StageSchedule, k: int, stage_end: int | None) -> Path:

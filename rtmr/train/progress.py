@@ -65,8 +65,7 @@ class Progress:
     def update(self, steps: int, stage: str, metrics: dict[str, Any], sps: float | None = None) -> None:
         """``sps``: the latest iteration's steps per second (smoothed here); None: since the start."""
         if sps is None:
-            elapsed = time.monotonic() - self.start_time
-            sps = (steps - self.start_steps) / elapsed if elapsed > 0 else 0.0
+            sps = self._rate_since_start(steps)
         else:
             self.sps = sps if self.sps is None else 0.8 * self.sps + 0.2 * sps
             sps = self.sps
@@ -80,14 +79,16 @@ class Progress:
                 collision=_rate(metrics, "train/collision_rate"),
             )
 
+    def _rate_since_start(self, steps: int) -> float:
+        """Steps per second since this process started (0 before any time has passed)."""
+        elapsed = time.monotonic() - self.start_time
+        return (steps - self.start_steps) / elapsed if elapsed > 0 else 0.0
+
     def position(self, steps: int) -> str:
         """Where the run stands, for log lines (which are all a log file gets): the share of the
         total done, the steps per second (smoothed over the latest iterations, or since this
         process started) and the time left at that rate."""
-        sps = self.sps
-        if sps is None:
-            elapsed = time.monotonic() - self.start_time
-            sps = (steps - self.start_steps) / elapsed if elapsed > 0 else 0.0
+        sps = self._rate_since_start(steps) if self.sps is None else self.sps
         left = max(self.total - steps, 0)
         eta = "?" if sps <= 0 else _duration(left / sps)
         return f"{100 * steps / max(self.total, 1):.1f} % of {self.total:,} steps, {sps:,.0f} steps/s, {eta} left"

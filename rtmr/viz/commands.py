@@ -101,13 +101,6 @@ def curves(
         metric: an evaluation metric: success_rate, collision_rate, timeout_rate, plans_per_episode, ...
         title: the figure's title.
     """
-    from pathlib import Path
-
     from rtmr.viz.plots import plot_runs
 
-    missing = [r for r in runs if not Path(r).is_dir()]
-    if missing:
-        raise ConfigError(f"runs={missing!r} is not allowed: no such run folder")
-    if labels and len(labels) != len(runs):
-        raise ConfigError(f"labels={list(labels)!r} is not allowed: give one label per run ({len(runs)})")
     print(plot_runs(runs, out, labels or None, metric, title))

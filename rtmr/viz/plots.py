@@ -139,9 +139,13 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
         rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode]
     """
     from rtmr.core.validation import ConfigError
-
     from rtmr.train.records import read_records
 
+    missing = [str(r) for r in runs if not Path(r).is_dir()]
+    if missing:
+        raise ConfigError(f"runs={missing!r} is not allowed: no such run folder")
+    if labels and len(labels) != len(runs):
+        raise ConfigError(f"labels={list(labels)!r} is not allowed: give one label per run ({len(runs)})")
     labels = list(labels) if labels else [Path(r).name for r in runs]
     curves: dict[str, list[tuple[list[int], list[float]]]] = {}
     boundaries: set[int] = set()

@@ -40,4 +40,8 @@ def test_a_metric_no_run_recorded_is_refused_by_name(tmp_path):
     write_records(tmp_path / "a", [0], [[0.1]])
     with pytest.raises(ConfigError, match="'mean_length'"):
         plot_runs([tmp_path / "a"], tmp_path / "c.png", metric="mean_length")
+    with pytest.raises(ConfigError, match="one label per run"):
+        plot_runs([tmp_path / "a"], tmp_path / "c.png", labels=["A", "B"])
+    with pytest.raises(ConfigError, match="no such run folder"):
+        plot_runs([tmp_path / "missing"], tmp_path / "c.png")
     assert not (tmp_path / "c.png").exists()
