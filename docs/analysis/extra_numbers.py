@@ -1,7 +1,7 @@
 """The numbers of docs/analysis.md that are not in summary.md, read from the records of
 ``rtmr analyze`` (run it first; see docs/analysis.md for the commands). Usage:
 
-    python docs/analysis/extra_numbers.py /work/runs/analysis
+    python docs/analysis/extra_numbers.py results/analysis
 """
 
 import sys
