@@ -10,8 +10,8 @@ rate it projects the wall time of the paper's 280 runs (2 environments x 7 metho
 On a machine without a GPU (or with ``--tiny``) it runs the same code at a tiny size (the toy maze,
 the smoke preset, 1 and 2 seeds) and prints the same keys, so a test covers it; ``--table3`` runs
 Table 3 on the CPU (the README's seeds table on this machine). With more than one seed it sets
-``--xla_cpu_multi_thread_eigen=false`` before JAX starts, as ``rtmr train`` does (``rtmr.xla_flags``:
-vmapped seeds can otherwise hang XLA:CPU).
+``rtmr.xla_flags.MULTI_SEED_FLAGS`` before JAX starts, as ``rtmr train`` does (vmapped seeds can
+otherwise hang XLA:CPU).
 
     python bench/gpu.py                   # Warehouse, Table 3, seeds 1 4 16 (a GPU: under 8 minutes)
     python bench/gpu.py --tiny            # seconds, any machine
@@ -82,10 +82,10 @@ def main() -> None:
     parser.add_argument("--devices", type=int, nargs="+", default=[1, 8, 32], help="N for the projection")
     args = parser.parse_args()
 
-    from rtmr.xla_flags import single_threaded_eigen
+    from rtmr.xla_flags import multi_seed_flags
 
     if max(args.seeds or [1, 2]) > 1:  # before JAX starts (it affects only the CPU backend)
-        single_threaded_eigen()
+        multi_seed_flags()
     import jax
 
     gpu = jax.devices()[0].platform == "gpu"

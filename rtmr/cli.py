@@ -49,10 +49,10 @@ def _fill_optional_values(args: list[str]) -> list[str]:
 def main(argv: Sequence[str] | None = None) -> None:
     import tyro
 
-    from rtmr.xla_flags import seeds_per_program, single_threaded_eigen
+    from rtmr.xla_flags import multi_seed_flags, seeds_per_program
 
     if seeds_per_program(list(sys.argv[1:] if argv is None else argv)) > 1:
-        single_threaded_eigen()  # before JAX starts: vmapped seeds can wedge XLA:CPU's thread pool
+        multi_seed_flags()  # before JAX starts: vmapped seeds can wedge XLA:CPU (rtmr.xla_flags)
     use_compilation_cache()
     commands = {}
     for name, target in SUBCOMMANDS.items():

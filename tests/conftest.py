@@ -11,12 +11,12 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", os.path.join(tempfile.gettempdir(), "rtmr-test-jax-cache"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
-# Tests vmap seeds; on XLA:CPU that can wedge Eigen's thread pool (rtmr.xla_flags), so as rtmr's
-# own command line does for such programs, Eigen runs single-threaded here (before JAX starts; the
+# Tests vmap seeds; on XLA:CPU that can wedge the runtime (rtmr.xla_flags), so as rtmr's
+# own command line does for such programs, its multi-seed flags are set here (before JAX starts; the
 # import comes after the settings above because importing rtmr imports JAX, which reads them).
-from rtmr.xla_flags import single_threaded_eigen  # noqa: E402
+from rtmr.xla_flags import multi_seed_flags  # noqa: E402
 
-single_threaded_eigen()
+multi_seed_flags()
 
 
 def pytest_collection_modifyitems(config, items):

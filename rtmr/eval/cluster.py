@@ -295,7 +295,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
     from rtmr.eval.runs import train_spec
     from rtmr.eval.runs import evaluate_run, evaluation_path
     from rtmr.jax_cache import use_compilation_cache
-    from rtmr.xla_flags import single_threaded_eigen
+    from rtmr.xla_flags import multi_seed_flags
 
     root = Path(out)
     folder = block.folder(root)
@@ -312,7 +312,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
                 return {"status": "busy", "trained": False, "seconds": 0.0, "log": str(log), "owner": busy}
             try:
                 if len(block.seeds) > 1:
-                    single_threaded_eigen()  # as the command line does (rtmr.xla_flags)
+                    multi_seed_flags()  # as the command line does (rtmr.xla_flags)
                 use_compilation_cache()  # as the command line does
                 trained = False
                 if not all((s.folder(root) / TRAINED).exists() for s in block.specs):

@@ -34,7 +34,7 @@ from rtmr.train.methods import parse_method
 from rtmr.train.ppo import PPO, TrainState
 from rtmr.train.records import Records
 from rtmr.train.run_folder import RunFolder
-from rtmr.xla_flags import SINGLE_THREADED_EIGEN, eigen_threading_set
+from rtmr.xla_flags import MULTI_SEED_FLAGS, multi_seed_flags_set
 
 #: Salt separating evaluation keys from training keys.
 _EVAL_SALT = 0x5EED_E7A1
@@ -47,10 +47,10 @@ class Trainer:
 
     def __init__(self, config: TrainConfig):
         self.config = config
-        if config.num_seeds > 1 and jax.default_backend() == "cpu" and not eigen_threading_set():
+        if config.num_seeds > 1 and jax.default_backend() == "cpu" and not multi_seed_flags_set():
             warnings.warn(
-                f"num_seeds={config.num_seeds} on XLA:CPU without {SINGLE_THREADED_EIGEN} in XLA_FLAGS: vmapped "
-                "seeds can wedge XLA's CPU thread pool and hang the run (rtmr.xla_flags); set it before "
+                f"num_seeds={config.num_seeds} on XLA:CPU without {' '.join(MULTI_SEED_FLAGS)} in XLA_FLAGS: "
+                "vmapped seeds can wedge XLA:CPU and hang the run (rtmr.xla_flags); set them before "
                 "importing jax, as `rtmr train` does", RuntimeWarning, stacklevel=2)
         self.method = parse_method(config.method)
         self.env, self.base_params = build_env(config)
