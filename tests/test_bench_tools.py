@@ -44,3 +44,23 @@ def test_the_plan_cost_benchmark_times_real_plans_and_the_search_alone():
     assert body["env"] == "Evade" and body["grid"] == [80, 80]
     assert [r["plans_per_call"] for r in body["rows"]] == [1, 2]
     assert all(r["plan_ms_per_plan"] > 0 and r["bfs_ms_per_plan"] > 0 for r in body["rows"])
+
+
+def test_the_conv_layout_variants_compute_the_networks_function():
+    import jax
+    import jax.numpy as jnp
+
+    import conv_layouts
+
+    keys = jax.random.split(jax.random.PRNGKey(1), 5)
+    image = jax.random.randint(keys[0], (3, 32, 32, 5), 0, 256).astype(jnp.uint8)
+    params = (jax.random.normal(keys[1], (80, 16)), jax.random.normal(keys[4], (16,)),
+              jax.random.normal(keys[2], (144, 32)), jnp.full(32, 0.1), jax.random.normal(keys[3], (512, 128)))
+    want = conv_layouts.today(params, image)
+    scale = float(jnp.abs(want).max())
+    assert scale > 0
+    for name, variant in conv_layouts.VARIANTS.items():
+        error = float(jnp.abs(variant(params, image) - want).max())
+        assert error <= 1e-5 * scale, (name, error, scale)  # float32 summation order only
+    broken = (params[0], params[1], params[2][::-1], params[3], params[4])  # a kernel in the wrong order
+    assert float(jnp.abs(conv_layouts.s2d_explicit(broken, image) - want).max()) > 1e-3 * scale
