@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int
-from rtmr.eval.runs import ENVS, TRAINED, RunSpec, Variant, train_spec
+from rtmr.eval.runs import ENVS, TRAINED, RunSpec, Variant, env_family, train_spec
 
 DEFAULT_EPISODES = {"smoke": 16, "quick": 512, "medium": 2048, "paper": 2048}
 #: Seeds per method when ``--seeds`` is not given (the paper: 20).
@@ -36,12 +36,13 @@ ASSUMED_SPS = {"smoke": 2000.0, "quick": 3000.0, "medium": 6000.0, "paper": 3000
 
 
 def parse_envs(text: str) -> list[str]:
+    """The folder names (``warehouse``, ``evade``) of a comma-separated ``--env``; a version
+    (``Warehouse-v0``) counts as its environment here, and ``env_versions`` keeps which one."""
     if text in ("both", "all"):
         return list(ENVS)
-    names = [t.strip().lower() for t in text.split(",")]
-    for n in names:
-        if n not in ENVS:
-            raise ConfigError(f"env={n!r} is not allowed: env must be one of {', '.join(ENVS)}, or both")
+    names = [env_family(t)[0] for t in text.split(",")]
+    if len(set(names)) < len(names):
+        raise ConfigError(f"env={text!r} is not allowed: it names an environment twice")
     return names
 
 
@@ -213,7 +214,9 @@ def reproduce(
     """Train, evaluate and tabulate every method for every seed; resumable.
 
     Args:
-        env: warehouse, evade, or both.
+        env: warehouse, evade, or both (each its newest version); or a version, e.g. Warehouse-v0
+            (its runs go to the same ``OUT/warehouse`` folders, so an older version needs its own
+            ``out``, as any variant does).
         preset: smoke (seconds per run), quick (minutes per run on a 2-core CPU), medium (at most
             15 minutes per run, Table 3's evaluation) or paper (Table 3 and the 5×10^7-step
             curriculum: hours per run on a CPU).
@@ -246,7 +249,7 @@ def reproduce(
     from rtmr.train.presets import check_preset
 
     check_preset(preset)
-    variant = Variant.parse(plan_cost, options)
+    variant = Variant.parse(plan_cost, options, env)
     seeds = DEFAULT_SEEDS[preset] if seeds is None else check_int("seeds", seeds, 1)
     parse_delay(delay)
     cluster = ray_options(ray, cpus_per_run, gpus_per_run, seeds_per_run, max_retries)

@@ -20,6 +20,8 @@ from typing import Any
 from rtmr.core import delays as delays_lib
 from rtmr.core.validation import ConfigError, check_number
 
+#: The paper's environments by the name a reproduction's folders and tables use, with the version
+#: that name means (the newest registered; ``env_versions`` reads an older one from ``--env``).
 ENVS = {"warehouse": "Warehouse-v1", "evade": "Evade-v1"}
 #: Written into a reproduction's run folder when its training is complete.
 TRAINED = "trained.json"
@@ -37,27 +39,54 @@ class RunSpec:
         return out / self.env / self.method / f"seed{self.seed}"
 
 
+def env_family(text: str) -> tuple[str, str]:
+    """``(folder name, registered name)`` of a reproduction's environment: ``warehouse`` or
+    ``Warehouse`` is ``("warehouse", "Warehouse-v1")`` (the newest), ``Warehouse-v0`` (any case)
+    is ``("warehouse", "Warehouse-v0")``. ConfigError for anything but the paper's two."""
+    from rtmr import registry
+
+    family = text.strip().lower().rsplit("-v", 1)[0]
+    if family not in ENVS:
+        raise ConfigError(f"env={text.strip()!r} is not allowed: env must be one of {', '.join(ENVS)} "
+                          f"(or a version of one, e.g. Warehouse-v0), or both")
+    return family, registry.canonical(text.strip())
+
+
+def env_versions(text: str) -> tuple[tuple[str, str], ...]:
+    """The ``(folder name, registered name)`` pairs of a comma-separated ``--env`` that name an
+    older version than ``ENVS``'s (the newest is left out, so naming it changes nothing)."""
+    pairs = [env_family(t) for t in text.split(",")] if text not in ("both", "all") else []
+    return tuple(sorted((family, name) for family, name in pairs if name != ENVS[family]))
+
+
 @dataclass(frozen=True)
 class Variant:
     """What a reproduction changes in every run's environment against the preset: r^p
-    (``plan_cost``, None: the preset's) and further ``rtmr.make`` settings (``options``, e.g.
-    ``plan_view="ahead"``, ``collision_refund=1.0``), as sorted (name, value) pairs."""
+    (``plan_cost``, None: the preset's), further ``rtmr.make`` settings (``options``, e.g.
+    ``plan_view="ahead"``, ``collision_refund=1.0``), as sorted (name, value) pairs, and older
+    environment versions than ``ENVS``'s (``versions``: sorted (folder name, registered name))."""
 
     plan_cost: float | None = None
     options: tuple[tuple[str, Any], ...] = ()
+    versions: tuple[tuple[str, str], ...] = ()
 
     @classmethod
-    def parse(cls, plan_cost: float | None, options: list[str] | tuple[str, ...]) -> "Variant":
-        """From the command line's ``--plan-cost`` and ``--options NAME=VALUE ...``."""
+    def parse(cls, plan_cost: float | None, options: list[str] | tuple[str, ...], env: str = "both") -> "Variant":
+        """From the command line's ``--plan-cost``, ``--options NAME=VALUE ...`` and ``--env``."""
         from rtmr.train.config import parse_options
 
         if plan_cost is not None:
             check_number("plan_cost", plan_cost, 0.0)
-        return cls(plan_cost, tuple(sorted(parse_options(list(options)).items())))
+        return cls(plan_cost, tuple(sorted(parse_options(list(options)).items())), env_versions(env))
+
+    def env_name(self, family: str) -> str:
+        """The registered environment that runs of ``family`` (``warehouse``, ``evade``) train on."""
+        return dict(self.versions).get(family, ENVS[family])
 
     def describe(self) -> str:
-        parts = ([f"r^p = {self.plan_cost:g}"] if self.plan_cost is not None else []) + [
-            f"{k}={v!r}" for k, v in self.options]
+        parts = ([name for _, name in self.versions]
+                 + ([f"r^p = {self.plan_cost:g}"] if self.plan_cost is not None else [])
+                 + [f"{k}={v!r}" for k, v in self.options])
         return ", ".join(parts) or "the preset's environment"
 
 
@@ -68,7 +97,8 @@ def spec_config(spec: RunSpec, preset_name: str, variant: Variant = Variant(), n
 
     from rtmr.train.presets import preset
 
-    config = preset(preset_name, env=ENVS[spec.env], method=spec.method, seed=spec.seed, num_seeds=num_seeds)
+    config = preset(preset_name, env=variant.env_name(spec.env), method=spec.method, seed=spec.seed,
+                    num_seeds=num_seeds)
     env = config.env
     if variant.plan_cost is not None:
         env = dataclasses.replace(env, plan_cost=variant.plan_cost)

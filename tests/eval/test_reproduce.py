@@ -152,6 +152,19 @@ def test_a_variant_is_checked_before_anything_runs_and_its_folder_refuses_anothe
     config = spec_config(RunSpec("warehouse", "freeze", 0), "smoke", variant)
     assert config.env.plan_cost == 0.05 and config.env.options == {"plan_view": "ahead", "collision_refund": 1.0}
     assert spec_config(RunSpec("warehouse", "freeze", 0), "smoke").env.options == {}
+    # an older version by name: its own variant, with the folders of its environment
+    assert parse_envs("Warehouse-v0,evade") == ["warehouse", "evade"]
+    old = Variant.parse(None, [], "Warehouse-v0,evade")
+    assert old.versions == (("warehouse", "Warehouse-v0"),) and old.describe() == "Warehouse-v0"
+    assert spec_config(RunSpec("warehouse", "freeze", 0), "smoke", old).env.name == "Warehouse-v0"
+    assert spec_config(RunSpec("evade", "freeze", 0), "smoke", old).env.name == "Evade-v1"
+    assert Variant.parse(None, [], "Warehouse-v1") == Variant.parse(None, [], "warehouse") == Variant()
+    with pytest.raises(ConfigError, match="unknown environment 'warehouse-v9'"):
+        Variant.parse(None, [], "warehouse-v9")
+    with pytest.raises(ConfigError, match="env='ToyMaze-v0'"):
+        parse_envs("ToyMaze-v0")
+    with pytest.raises(ConfigError, match="twice"):
+        parse_envs("warehouse,Warehouse-v0")
     with pytest.raises(ConfigError, match="no setting bogus"):
         reproduce(env="warehouse", preset="smoke", methods="freeze", out=str(tmp_path / "x"), options=("bogus=1",))
     with pytest.raises(ConfigError, match="plan_view"):
@@ -171,6 +184,8 @@ def test_a_variant_is_checked_before_anything_runs_and_its_folder_refuses_anothe
     with pytest.raises(ConfigError, match="plan_cost: 0.01 -> 0.05"):
         reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), plan_cost=0.05,
                   tables_only=True)
+    with pytest.raises(ConfigError, match="Warehouse-v1' -> 'Warehouse-v0'.*another --out"):
+        reproduce(env="Warehouse-v0", preset="smoke", seeds=1, methods="freeze", out=str(out), tables_only=True)
     reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), tables_only=True)
 
 
