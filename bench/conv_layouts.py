@@ -9,8 +9,8 @@ same function of the same parameters:
 * ``s2d_explicit``: the first layer as today, then an explicit space-to-depth;
 * ``shifted_sums``: one matmul into the four shifted partial products, then their sum.
 
-For each: the largest difference from today's forward pass and gradient, and the best and median
-wall time of the forward pass and of a gradient on ``--batch`` samples (Table 3's minibatch is
+For each: the largest difference from today's forward pass and gradient, and the best
+wall time (best of ``--repeats``) of the forward pass and of a gradient on ``--batch`` samples (Table 3's minibatch is
 8,192). Measured in ``docs/performance.md`` (all slower than today's).
 
     python bench/conv_layouts.py              # Table 3's minibatch
@@ -21,11 +21,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import jax
 import jax.numpy as jnp
-import numpy as np
+from profile_training import timed  # this folder's (a script's own folder is on sys.path)
 
 from rtmr.train.networks import extract_patches
 
@@ -92,14 +91,9 @@ def _loss(f):
 
 
 def _times(fn, args, repeats: int) -> dict:
-    compiled = jax.jit(fn).lower(*args).compile()
-    jax.block_until_ready(compiled(*args))
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(compiled(*args))
-        ts.append(time.perf_counter() - t0)
-    return {"best_ms": min(ts) * 1e3, "median_ms": float(np.median(ts)) * 1e3}
+    """Best wall milliseconds of the jitted ``fn(*args)`` and XLA's FLOP count (``profile_training.timed``)."""
+    t = timed(fn, *args, repeats=repeats)
+    return {"best_ms": t["seconds"] * 1e3, "gflop_per_s": t["gflop_per_s"]}
 
 
 def main() -> None:
