@@ -16,7 +16,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
+
+from rtmr.eval.stats import mean_ci
 
 PAPER_FREEZE_PLANS = 2.69
 SEEDS = (0, 1, 2)
@@ -39,10 +40,6 @@ def plan_cost(path: Path) -> float:
     return float(match.group(1))
 
 
-def half_width(x: np.ndarray) -> float:
-    return float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)))
-
-
 def main(paths: list[str]) -> None:
     cells = sorted((plan_cost(Path(p)), freeze_plans(Path(p))) for p in paths)
     distance = {rp: np.array([abs(plans[s] - PAPER_FREEZE_PLANS) for s in SEEDS]) for rp, plans in cells}
@@ -55,10 +52,9 @@ def main(paths: list[str]) -> None:
     chosen = candidate
     print()
     for rp in sorted(r for r in distance if r < candidate):
-        diff = distance[rp] - distance[candidate]
-        hw = half_width(diff)
-        tied = diff.mean() - hw <= 0
-        print(f"r^p {rp:g} against the closest, {candidate:g}: distance difference {diff.mean():+.2f} ± {hw:.2f}"
+        diff = mean_ci(distance[rp] - distance[candidate])  # paired over the seeds, as rtmr compare
+        tied = diff.mean - diff.half_width <= 0
+        print(f"r^p {rp:g} against the closest, {candidate:g}: distance difference {diff.mean:+.2f} ± {diff.half_width:.2f}"
               f" ({'a tie' if tied else 'beyond the noise'})")
         if tied:
             chosen = rp
