@@ -1,4 +1,4 @@
-"""Cost of one plan f(s) on real Warehouse-v1 / Evade-v1 states; prints JSON.
+"""Cost of one plan f(s) on real Warehouse / Evade states (the newest versions); prints JSON.
 
 The planner runs on delivery, ``plan_chunk`` plans at a time (``rtmr.core.batching.map_where``),
 so it is timed as ``jax.vmap(env.plan)`` over chunks of 1, 2 and 4 freshly reset states (the
@@ -25,6 +25,7 @@ import jax.numpy as jnp
 
 import rtmr
 from rtmr.core.planner import bfs_distances
+from rtmr.versions import NEWEST
 
 
 def best_ms_per_plan(fn, chunks, plans: int, repeats: int) -> float:
@@ -47,7 +48,7 @@ def main() -> None:
     ap.add_argument("--chunks", type=int, nargs="+", default=[1, 2, 4])
     args = ap.parse_args()
 
-    env, params = rtmr.make({"warehouse": "Warehouse-v1", "evade": "Evade-v1"}[args.env], delay=20)
+    env, params = rtmr.make(NEWEST[args.env], delay=20)
     world = env.env
     states = [env.reset(jax.random.key(i), params).state.env_state for i in range(args.states)]
     batch = jax.tree.map(lambda *x: jnp.stack(x), *states)

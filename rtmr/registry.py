@@ -22,6 +22,7 @@ from typing import Any
 
 from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv, RealTimeParams, make_params
+from rtmr.versions import VERSIONS
 
 _REGISTRY: dict[str, Callable[[], type]] = {}
 _DEFAULTS: dict[str, dict[str, Any]] = {}
@@ -127,10 +128,6 @@ def _evade() -> type:
     return Evade
 
 
-# v0: the plan channel draws the whole path (plan_view="line"), as the first runs here were trained.
-# v1: it draws the part ahead of the agent only, the default since the paired A/B of
-# docs/results/medium/README.md (Warehouse, deterministic time-outs of full 13.3 % -> 0.3 %).
-register("Warehouse-v0", _warehouse)
-register("Warehouse-v1", _warehouse, plan_view="ahead")
-register("Evade-v0", _evade)
-register("Evade-v1", _evade, plan_view="ahead")
+# Every version of the paper's environments, with what each changes: rtmr.versions.
+for _name, _settings in VERSIONS.items():
+    register(_name, _warehouse if _name.startswith("Warehouse") else _evade, **_settings)

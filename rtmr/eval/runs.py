@@ -19,10 +19,11 @@ from typing import Any
 
 from rtmr.core import delays as delays_lib
 from rtmr.core.validation import ConfigError, check_number
+from rtmr.versions import NEWEST
 
 #: The paper's environments by the name a reproduction's folders and tables use, with the version
 #: that name means (the newest registered; ``env_versions`` reads an older one from ``--env``).
-ENVS = {"warehouse": "Warehouse-v1", "evade": "Evade-v1"}
+ENVS = NEWEST
 #: Written into a reproduction's run folder when its training is complete.
 TRAINED = "trained.json"
 
@@ -41,7 +42,7 @@ class RunSpec:
 
 def env_family(text: str) -> tuple[str, str]:
     """``(folder name, registered name)`` of a reproduction's environment: ``warehouse`` or
-    ``Warehouse`` is ``("warehouse", "Warehouse-v1")`` (the newest), ``Warehouse-v0`` (any case)
+    ``Warehouse`` is ``("warehouse", NEWEST["warehouse"])`` (the newest), ``Warehouse-v0`` (any case)
     is ``("warehouse", "Warehouse-v0")``. ConfigError for anything but the paper's two."""
     from rtmr import registry
 

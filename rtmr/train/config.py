@@ -27,6 +27,7 @@ import tyro
 
 from rtmr.core.validation import ConfigError, check_int, check_number, is_int, require
 from rtmr.train.curriculum import CurriculumConfig, StageSchedule, schedule
+from rtmr.versions import NEWEST
 
 
 def parse_options(items: list[str]) -> dict[str, Any]:
@@ -60,7 +61,7 @@ EnvOptions = Annotated[
 class EnvConfig:
     """Which environment to train on (``rtmr.make``)."""
 
-    name: Annotated[str, tyro.conf.arg(name="env")] = "Warehouse-v1"
+    name: Annotated[str, tyro.conf.arg(name="env")] = NEWEST["warehouse"]
     """Environment: warehouse, evade, toymaze or any registered name (``rtmr.names()``)."""
     plan_cost: float = 0.01
     """r^p, the reward charged for every plan request."""

@@ -27,6 +27,7 @@ import dataclasses
 from rtmr.core.validation import require
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
+from rtmr.versions import NEWEST
 
 PRESETS = ("smoke", "quick", "medium", "paper")
 
@@ -87,7 +88,7 @@ def check_preset(name: str) -> str:
     return name
 
 
-def preset(name: str, env: str = "Warehouse-v1", method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
+def preset(name: str, env: str = NEWEST["warehouse"], method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
     """The preset ``name`` for an environment and method."""
     config = {"smoke": smoke, "quick": quick, "medium": medium, "paper": paper}[check_preset(name)]()
     return dataclasses.replace(config, env=EnvConfig(name=env), method=method, seed=seed, num_seeds=num_seeds)

@@ -1,5 +1,6 @@
 """The Section 4 rules of the real-time wrapper, on the toy maze."""
 
+import chex
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -267,11 +268,18 @@ def test_registry_lists_where_each_setting_goes():
 def test_a_name_without_its_version_is_the_newest_and_each_version_keeps_its_settings():
     from rtmr import registry
 
-    assert registry.canonical("warehouse") == "Warehouse-v1" and registry.canonical("Evade") == "Evade-v1"
+    assert registry.canonical("warehouse") == "Warehouse-v2" and registry.canonical("Evade") == "Evade-v2"
     assert registry.canonical("warehouse-v0") == "Warehouse-v0"
-    assert registry.defaults("Warehouse-v0") == {} and registry.defaults("warehouse") == {"plan_view": "ahead"}
+    assert registry.defaults("Warehouse-v0") == {} and registry.defaults("Warehouse-v1") == {"plan_view": "ahead"}
+    assert registry.defaults("warehouse") == {"plan_view": "ahead", "collision_refund": 1.0}
     assert rtmr.make("Warehouse-v0")[0].env.plan_view == "line"
     assert rtmr.make("warehouse")[0].env.plan_view == "ahead"
     assert rtmr.make("Evade-v1", plan_view="line")[0].env.plan_view == "line"  # an override wins
+    for family in ("Warehouse", "Evade"):  # v2 is v1 with the collision refund, nothing else
+        v1_env, v1 = rtmr.make(f"{family}-v1", collision_refund=1.0)
+        v2_env, v2 = rtmr.make(f"{family}-v2")
+        assert float(rtmr.make(f"{family}-v1")[1].env.collision_refund) == 0.0
+        assert float(v2.env.collision_refund) == 1.0 and v1_env.env.plan_view == v2_env.env.plan_view
+        chex.assert_trees_all_equal(v1, v2)
     with pytest.raises(ConfigError, match="registered"):
         registry.canonical("warehouse-v7")

@@ -157,8 +157,9 @@ def test_a_variant_is_checked_before_anything_runs_and_its_folder_refuses_anothe
     old = Variant.parse(None, [], "Warehouse-v0,evade")
     assert old.versions == (("warehouse", "Warehouse-v0"),) and old.describe() == "Warehouse-v0"
     assert spec_config(RunSpec("warehouse", "freeze", 0), "smoke", old).env.name == "Warehouse-v0"
-    assert spec_config(RunSpec("evade", "freeze", 0), "smoke", old).env.name == "Evade-v1"
-    assert Variant.parse(None, [], "Warehouse-v1") == Variant.parse(None, [], "warehouse") == Variant()
+    assert spec_config(RunSpec("evade", "freeze", 0), "smoke", old).env.name == "Evade-v2"
+    assert Variant.parse(None, [], "Warehouse-v2") == Variant.parse(None, [], "warehouse") == Variant()
+    assert Variant.parse(None, [], "Warehouse-v1").versions == (("warehouse", "Warehouse-v1"),)
     with pytest.raises(ConfigError, match="unknown environment 'warehouse-v9'"):
         Variant.parse(None, [], "warehouse-v9")
     with pytest.raises(ConfigError, match="env='ToyMaze-v0'"):
@@ -184,7 +185,7 @@ def test_a_variant_is_checked_before_anything_runs_and_its_folder_refuses_anothe
     with pytest.raises(ConfigError, match="plan_cost: 0.01 -> 0.05"):
         reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), plan_cost=0.05,
                   tables_only=True)
-    with pytest.raises(ConfigError, match="Warehouse-v1' -> 'Warehouse-v0'.*another --out"):
+    with pytest.raises(ConfigError, match="Warehouse-v2' -> 'Warehouse-v0'.*another --out"):
         reproduce(env="Warehouse-v0", preset="smoke", seeds=1, methods="freeze", out=str(out), tables_only=True)
     reproduce(env="warehouse", preset="smoke", seeds=1, methods="freeze", out=str(out), tables_only=True)
 

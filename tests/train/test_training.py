@@ -158,7 +158,7 @@ def test_the_command_line_is_the_config_with_the_preset_as_defaults():
     config, run = parse(["--preset", "smoke", "--env", "evade", "--learning-rate", "0.001", "--stages", "2:100",
                          "20:300", "--options", "horizon=50", "--seed", "4", "--checkpoint-every-s", "0"]).resolved()
     base = preset("smoke")
-    assert config.env.name == "Evade-v1" and config.env.options == {"horizon": 50}  # the newest version
+    assert config.env.name == "Evade-v2" and config.env.options == {"horizon": 50}  # the newest version
     assert config.ppo == dataclasses.replace(base.ppo, learning_rate=0.001) and config.network == base.network
     assert [(s.delay, s.steps) for s in config.curriculum.stages] == [(2, 100), (20, 300)]
     assert config.seed == 4 and config.preset == "smoke" and run.checkpoint_every_s == 0
