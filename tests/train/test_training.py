@@ -12,6 +12,7 @@ import pytest
 from rtmr.core.validation import ConfigError
 from rtmr.train.curriculum import Stage
 from rtmr.train.policy import load_policy, make_act, make_env
+from rtmr.train import loop
 from rtmr.train.loop import Trainer, train_run
 from rtmr.train.records import read_records
 
@@ -97,10 +98,36 @@ def test_vmapped_seeds_equal_single_seed_runs():
 
 
 def test_curriculum_stages_do_not_recompile():
-    trainer, state, _ = _iterate(tiny_config(), [2, 2, 10, 10, 20, 7])
+    trainer, state, _ = _iterate(tiny_config(), [2, 2])
     trainer.evaluate(state.params, 2, 0, 4)
+    first = dict(trainer.trace_counts)  # this process's traces so far (another test may have made some)
+    assert all(first[name] >= 1 for name in first)
+    state = trainer.start_stage(state, 10)
+    for d in (10, 20, 7):
+        state, _ = trainer.iteration(state, d)
     trainer.evaluate(state.params, 20, 1, 4)
-    assert trainer.trace_counts == {"init": 1, "iteration": 1, "start_stage": 1, "evaluate": 1}
+    assert trainer.trace_counts == first
+
+
+def test_runs_that_differ_only_in_method_and_seed_share_one_program():
+    config = tiny_config()
+    trainer, state, _ = _iterate(config, [2])
+    traced = dict(trainer.trace_counts)
+    shared = {}
+    for method, seed in (("freeze", 3), ("fixed-clock-10", 1), ("full", 0)):
+        other, _, metrics = _iterate(dataclasses.replace(config, method=method, seed=seed), [2, 10])
+        assert other.trace_counts == traced and other._iteration is trainer._iteration
+        shared[method] = metrics
+    # a change to the environment or to PPO is another program
+    bigger = dataclasses.replace(config, ppo=dataclasses.replace(config.ppo, learning_rate=1e-3))
+    assert Trainer(bigger)._iteration is not trainer._iteration
+    # the shared program computes what a program of the run's own computes
+    loop._PROGRAM_CACHE.clear()
+    own, _, alone = _iterate(dataclasses.replace(config, method="freeze", seed=3), [2, 10])
+    assert own._iteration is not trainer._iteration
+    for m_shared, m_alone in zip(shared["freeze"], alone):
+        for k in m_alone:
+            np.testing.assert_array_equal(m_shared[k], m_alone[k], err_msg=k)
 
 
 def test_stage_rounding_follows_brax():
