@@ -6,7 +6,7 @@ save) over a ``Run``, which keeps the host-side bookkeeping. Everything that com
 (``params.replace(delay=rtmr.core.delays.fixed(d))``), so changing stage never recompiles
 (``Trainer.trace_counts`` counts traces; the tests check it). Runs whose configs differ only in
 method and seed share those programs within a process (``_Programs``), so ``rtmr reproduce`` traces
-each environment's programs once, not once per run (its smoke test: 347 s to 183 s).
+each environment's programs once, not once per run.
 
 What carries over a stage boundary: the network parameters, always; Adam's moments only with
 ``curriculum.carry_optimizer`` (default off, as when each stage is a new Brax ``train`` call that
