@@ -41,7 +41,7 @@ def test_multi_seed_flags_are_added_once_and_keep_a_users_choice(monkeypatch):
     assert os.environ["XLA_FLAGS"] == f"--xla_cpu_multi_thread_eigen=true {xla_flags.SEQUENTIAL_SCHEDULER}"
 
 
-def test_trainer_warns_about_vmapped_seeds_without_the_flags(monkeypatch):
+def test_trainer_warns_about_vmapped_seeds_on_a_cpu_more_loudly_without_the_flags(monkeypatch):
     from rtmr.train.loop import Trainer
     from rtmr.train.presets import preset
 
@@ -55,5 +55,7 @@ def test_trainer_warns_about_vmapped_seeds_without_the_flags(monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Trainer(config)  # one seed: nothing to warn about
-        monkeypatch.setenv("XLA_FLAGS", " ".join(xla_flags.MULTI_SEED_FLAGS))
-        Trainer(dataclasses.replace(config, num_seeds=2))
+    monkeypatch.setenv("XLA_FLAGS", " ".join(xla_flags.MULTI_SEED_FLAGS))
+    with pytest.warns(RuntimeWarning, match="can hang XLA:CPU even with") as caught:
+        Trainer(dataclasses.replace(config, num_seeds=2))  # the flags help, but are not a fix
+    assert "without" not in str(caught[0].message)

@@ -50,11 +50,18 @@ class Trainer:
 
     def __init__(self, config: TrainConfig):
         self.config = config
-        if config.num_seeds > 1 and jax.default_backend() == "cpu" and not multi_seed_flags_set():
-            warnings.warn(
-                f"num_seeds={config.num_seeds} on XLA:CPU without {' '.join(MULTI_SEED_FLAGS)} in XLA_FLAGS: "
-                "vmapped seeds can wedge XLA:CPU and hang the run (rtmr.xla_flags); set them before "
-                "importing jax, as `rtmr train` does", RuntimeWarning, stacklevel=2)
+        if config.num_seeds > 1 and jax.default_backend() == "cpu":
+            if not multi_seed_flags_set():
+                warnings.warn(
+                    f"num_seeds={config.num_seeds} on XLA:CPU without {' '.join(MULTI_SEED_FLAGS)} in XLA_FLAGS: "
+                    "vmapped seeds can wedge XLA:CPU and hang the run (rtmr.xla_flags); set them before "
+                    "importing jax, as `rtmr train` does", RuntimeWarning, stacklevel=2)
+            else:
+                warnings.warn(
+                    f"num_seeds={config.num_seeds} on XLA:CPU: vmapped seeds can hang XLA:CPU even with "
+                    f"{' '.join(MULTI_SEED_FLAGS)} (at Table 3, 2 and 4 seeds hung on a 2-core AMD EPYC; "
+                    "docs/performance.md); on a CPU, seeds trained as separate processes never hung "
+                    "(rtmr reproduce does so by default)", RuntimeWarning, stacklevel=2)
         self.method = parse_method(config.method)
         self.method_code = self.method.code()  # an argument, not a constant: one program for all methods
         seeds = config.seed + np.arange(config.num_seeds)
