@@ -4,12 +4,22 @@ inside the functions."""
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from rtmr.train.methods import method_label, method_order
+
+
+#: Characters per line of a figure's title before it wraps (a table's note can be long).
+TITLE_WIDTH = 140
+
+
+def wrap_title(title: str, width: int = TITLE_WIDTH) -> str:
+    """``title`` with each of its lines wrapped at ``width`` characters, so none runs off the figure."""
+    return "\n".join(textwrap.fill(line, width) if line else line for line in title.split("\n"))
 
 
 def _pyplot():
@@ -37,7 +47,10 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
         title: the figure's title.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.2))
+    title = wrap_title(title)
+    lines = title.count("\n") + 1
+    height = 4.2 + 0.25 * max(0, lines - 3)  # room for a long title, the panels keep their height
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), height))
     x = np.arange(len(methods))
     labels = [method_label(m).replace(" While ", "\nwhile ").replace("Fixed Frequency ", "Fixed ") for m in methods]
     for ax, panel in zip(np.atleast_1d(axes), panels):
@@ -74,7 +87,7 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
     if any(w is None for panel in panels for w in panel["half_widths"]):
         ours.append(Patch(facecolor="tab:gray", hatch="//", label="one seed: no interval"))
     handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
-    top = 1 - 0.055 * (title.count("\n") + 1)  # below the title's lines
+    top = 1 - 0.23 * lines / height  # below the title's lines
     fig.legend(ours + handles, [h.get_label() for h in ours] + legend, fontsize=8, loc="upper center",
                ncol=len(ours) + len(handles), bbox_to_anchor=(0.5, top))
     fig.suptitle(title, fontsize=10)
@@ -122,7 +135,7 @@ def plot_learning_curves(
         ax.axvline(b, color="black", ls="--", lw=0.8, alpha=0.6)
     ax.set_xlabel("environment steps")
     ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=10)
+    ax.set_title(wrap_title(title, 100), fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()

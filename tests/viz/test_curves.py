@@ -45,3 +45,17 @@ def test_a_metric_no_run_recorded_is_refused_by_name(tmp_path):
     with pytest.raises(ConfigError, match="no such run folder"):
         plot_runs([tmp_path / "missing"], tmp_path / "c.png")
     assert not (tmp_path / "c.png").exists()
+
+
+def test_a_long_figure_title_is_wrapped_without_losing_words(tmp_path):
+    from rtmr.viz.plots import plot_metrics, wrap_title
+
+    note = "Preset `medium`, Warehouse-v2 (seeds 0-2 from one source, the rest from another), " * 4
+    title = f"Warehouse: mean ± 95% CI over seeds\n{note.strip()}"
+    wrapped = wrap_title(title, 60)
+    assert all(len(line) <= 60 for line in wrapped.split("\n")) and wrapped.count("\n") > title.count("\n")
+    assert wrapped.split() == title.split()
+    panel = {"title": "Success Rate", "unit": "%", "means": [50.0], "half_widths": [5.0], "paper_means": [None],
+             "paper_half_widths": [None]}
+    plot_metrics(["full"], [panel], str(tmp_path / "m.png"), title)
+    assert (tmp_path / "m.png").stat().st_size > 5_000
