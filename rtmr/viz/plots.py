@@ -22,6 +22,11 @@ def wrap_title(title: str, width: int = TITLE_WIDTH) -> str:
     return "\n".join(textwrap.fill(line, width) if line else line for line in title.split("\n"))
 
 
+def _extent(fig, artist):
+    """A drawn ``artist``'s bounding box in figure coordinates (0 to 1 across and up the figure)."""
+    return artist.get_window_extent(fig.canvas.get_renderer()).transformed(fig.transFigure.inverted())
+
+
 def _pyplot():
     import matplotlib
 
@@ -32,7 +37,15 @@ def _pyplot():
 
 
 def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, title: str) -> None:
-    """Bar charts, one panel per metric: our means with 95% intervals per method, the paper's as
+    """``metrics_figure`` written to the PNG ``path``."""
+    plt = _pyplot()
+    fig = metrics_figure(methods, panels, title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str):
+    """A matplotlib figure of bar charts, one panel per metric: our means with 95% intervals per method, the paper's as
     black diamonds with their own intervals. A bar at the axis' end (0 or 100 %) carries its value,
     so a clipped bar cannot pass for a missing one. A method with one seed has no interval: its bar
     has no error bar (not a zero-width one) and is hatched, and the legend says so.
@@ -43,8 +56,7 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
             "paper_half_widths"} (lists over ``methods``; a half-width None where a method has one
             seed, a paper value None where the paper has none), as
             ``rtmr.eval.tables.metric_panels`` makes them.
-        path: the PNG to write.
-        title: the figure's title.
+        title: the figure's title (long lines are wrapped).
     """
     plt = _pyplot()
     title = wrap_title(title)
@@ -87,13 +99,20 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
     if any(w is None for panel in panels for w in panel["half_widths"]):
         ours.append(Patch(facecolor="tab:gray", hatch="//", label="one seed: no interval"))
     handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
-    top = 1 - 0.23 * lines / height  # below the title's lines
-    fig.legend(ours + handles, [h.get_label() for h in ours] + legend, fontsize=8, loc="upper center",
-               ncol=len(ours) + len(handles), bbox_to_anchor=(0.5, top))
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, top - 0.07))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    # The title, then the legend under it, then the panels fitted into what is left: each placed
+    # from the measured extent of the one above, so a title of any length neither overlaps the
+    # legend nor leaves a gap above the panels. The title is figure text rather than a suptitle,
+    # which tight_layout would make room for a second time.
+    heading = fig.text(0.5, 0.99, title, fontsize=10, ha="center", va="top")
+    entries = ours + handles, [h.get_label() for h in ours] + legend
+    for ncol in (len(entries[0]), 1):  # one row if it fits the figure's width, else one column
+        key = fig.legend(*entries, fontsize=8, loc="upper center", ncol=ncol,
+                         bbox_to_anchor=(0.5, _extent(fig, heading).y0 - 0.01))
+        if _extent(fig, key).width <= 0.98:
+            break
+        key.remove()
+    fig.tight_layout(rect=(0, 0, 1, _extent(fig, key).y0 - 0.01))
+    return fig
 
 
 def plot_learning_curves(

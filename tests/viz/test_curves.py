@@ -59,3 +59,28 @@ def test_a_long_figure_title_is_wrapped_without_losing_words(tmp_path):
              "paper_half_widths": [None]}
     plot_metrics(["full"], [panel], str(tmp_path / "m.png"), title)
     assert (tmp_path / "m.png").stat().st_size > 5_000
+
+
+@pytest.mark.parametrize("num_panels", [1, 3])
+@pytest.mark.parametrize("title_lines", [1, 5])
+def test_metrics_figure_stacks_title_legend_and_panels_without_overlap_or_gap(num_panels, title_lines):
+    import matplotlib.pyplot as plt
+
+    from rtmr.viz.plots import _extent, metrics_figure
+
+    methods = ["freeze", "avoid", "fixed-clock-20", "full"]
+    panel = {"title": "Success Rate", "unit": "%", "means": [94.0, 93.0, 95.0, 100.0],
+             "half_widths": [1.0, 1.0, None, 2.0], "paper_means": [68.9, 79.0, 90.3, None],
+             "paper_half_widths": [1.2, 2.8, 0.6, None]}
+    title = "\n".join(f"line {i} of the title" for i in range(title_lines))
+    fig = metrics_figure(methods, [panel] * num_panels, title)
+    fig.canvas.draw()
+    heading = next(t for t in fig.texts if t.get_text() == title)
+    (key,) = fig.legends
+    tops = [ax.get_tightbbox(fig.canvas.get_renderer()).transformed(fig.transFigure.inverted()).y1 for ax in fig.axes]
+    title_box, key_box = _extent(fig, heading), _extent(fig, key)
+    assert title_box.y1 <= 1.0 and key_box.y1 <= title_box.y0, "the legend overlaps the title"
+    assert 0.0 <= key_box.x0 and key_box.x1 <= 1.0, "the legend runs off the figure"
+    assert max(tops) <= key_box.y0, "a panel overlaps the legend"
+    assert key_box.y0 - min(tops) < 0.08, "a gap is left between the legend and the panels"
+    plt.close(fig)
