@@ -15,7 +15,7 @@ import numpy as np
 
 from rtmr.envs.gridworld.geometry import CELL
 from rtmr.eval.behaviour import OUTCOMES, Records, last_steps, request_intervals
-from rtmr.viz.plots import _pyplot
+from rtmr.viz.plots import _pyplot, head_and_fit
 
 OUTCOME_COLOURS = {"success": "tab:green", "collision": "tab:red", "timeout": "tab:orange"}
 #: Bins with fewer steps than this are not drawn (their mean would be noise).
@@ -36,7 +36,8 @@ def run_label(meta: dict[str, Any]) -> str:
 
 
 def title(records: Sequence[Records], what: str) -> str:
-    """``what`` and the setting: env · method(s) · preset · δ · mode · episodes."""
+    """``what`` and the setting: env · method(s) · preset · δ · mode · episodes (``head_and_fit``
+    wraps it to the figure's width)."""
     metas = [r.meta for r in records]
     def joined(key):
         return ", ".join(dict.fromkeys(str(m.get(key)) for m in metas))
@@ -96,8 +97,7 @@ def plot_request_probability(records: Sequence[Records], path: str) -> None:
     axes[0].set_ylim(FLOOR * 0.9, 1.05)
     axes[0].legend(fontsize=7)
     what = f"Request probability by plan age, staleness and obstacle distance (bins with ≥ {MIN_BIN} steps)"
-    fig.suptitle(title(records, what), fontsize=9)
-    fig.tight_layout()
+    head_and_fit(fig, title(records, what), 9)
     fig.savefig(path, dpi=80)
     plt.close(fig)
 
@@ -124,8 +124,7 @@ def plot_request_timing(records: Sequence[Records], path: str) -> None:
         ax.set_ylabel("per episode")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(title(records, "When requests are made"), fontsize=9)
-    fig.tight_layout()
+    head_and_fit(fig, title(records, "When requests are made"), 9)
     fig.savefig(path, dpi=80)
     plt.close(fig)
 
@@ -178,11 +177,9 @@ def plot_timelines(records: Records, path: str, n: int = 3) -> None:
         axes[-1, col].set_xlabel("t (steps)")
     for row, name in enumerate(("request / P(request)", "w (wait)", "plan age", "nearest obstacle\n(centre distance)")):
         axes[row, 0].set_ylabel(name, fontsize=8)
-    fig.suptitle(title([records], "Episode timelines (vertical band: the outcome at the last step)"), fontsize=9)
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
-    if episodes:
-        handles, labels = axes[0, 0].get_legend_handles_labels()
-        fig.legend(handles, labels, fontsize=7, loc="upper center", ncol=4, bbox_to_anchor=(0.5, 0.935))
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    head_and_fit(fig, title([records], "Episode timelines (vertical band: the outcome at the last step)"), 9,
+                 legend=(handles, labels, 7) if episodes and handles else None)
     fig.savefig(path, dpi=70)
     plt.close(fig)
 
@@ -220,7 +217,6 @@ def plot_timeout_map(records: Sequence[Records], walls: Sequence[np.ndarray], pa
         ax.set_title(f"{run_label(r.meta)}: {n_timeouts} time-outs", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(title(records, f"Time-out episodes: agent position in their last {last} steps"), fontsize=9)
-    fig.tight_layout()
+    head_and_fit(fig, title(records, f"Time-out episodes: agent position in their last {last} steps"), 9)
     fig.savefig(path, dpi=70)
     plt.close(fig)

@@ -18,13 +18,34 @@ TITLE_WIDTH = 140
 
 
 def wrap_title(title: str, width: int = TITLE_WIDTH) -> str:
-    """``title`` with each of its lines wrapped at ``width`` characters, so none runs off the figure."""
-    return "\n".join(textwrap.fill(line, width) if line else line for line in title.split("\n"))
+    """``title`` with each of its lines wrapped at ``width`` characters, so none runs off the figure;
+    only at spaces, so a name such as ``fixed-clock-20`` stays whole."""
+    return "\n".join(textwrap.fill(line, width, break_on_hyphens=False) if line else line for line in title.split("\n"))
 
 
 def _extent(fig, artist):
     """A drawn ``artist``'s bounding box in figure coordinates (0 to 1 across and up the figure)."""
     return artist.get_window_extent(fig.canvas.get_renderer()).transformed(fig.transFigure.inverted())
+
+
+def head_and_fit(fig, title: str, fontsize: float = 10, legend: tuple | None = None) -> None:
+    """Lay out ``fig``: ``title`` at the top (wrapped to the figure's width), then ``legend`` = (handles, labels, font size) under it
+    in one row (one column if a row is wider than the figure), then the axes fitted into the rest.
+    Each is placed from the measured extent of the one above, so a title of any length neither
+    overlaps the legend nor leaves a gap above the axes. The title is figure text, not a suptitle,
+    for which ``tight_layout`` would make room a second time."""
+    width = int(fig.get_figwidth() * 72 / (0.6 * fontsize))  # characters of this size across the figure
+    heading = fig.text(0.5, 0.99, wrap_title(title, width), fontsize=fontsize, ha="center", va="top")
+    below = _extent(fig, heading).y0 - 0.01
+    if legend is not None:
+        handles, labels, size = legend
+        for ncol in (len(handles), 1):
+            key = fig.legend(handles, labels, fontsize=size, loc="upper center", ncol=ncol, bbox_to_anchor=(0.5, below))
+            if _extent(fig, key).width <= 0.98:
+                break
+            key.remove()
+        below = _extent(fig, key).y0 - 0.01
+    fig.tight_layout(rect=(0, 0, 1, below))
 
 
 def _pyplot():
@@ -99,19 +120,7 @@ def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str
     if any(w is None for panel in panels for w in panel["half_widths"]):
         ours.append(Patch(facecolor="tab:gray", hatch="//", label="one seed: no interval"))
     handles, legend = np.atleast_1d(axes)[0].get_legend_handles_labels()
-    # The title, then the legend under it, then the panels fitted into what is left: each placed
-    # from the measured extent of the one above, so a title of any length neither overlaps the
-    # legend nor leaves a gap above the panels. The title is figure text rather than a suptitle,
-    # which tight_layout would make room for a second time.
-    heading = fig.text(0.5, 0.99, title, fontsize=10, ha="center", va="top")
-    entries = ours + handles, [h.get_label() for h in ours] + legend
-    for ncol in (len(entries[0]), 1):  # one row if it fits the figure's width, else one column
-        key = fig.legend(*entries, fontsize=8, loc="upper center", ncol=ncol,
-                         bbox_to_anchor=(0.5, _extent(fig, heading).y0 - 0.01))
-        if _extent(fig, key).width <= 0.98:
-            break
-        key.remove()
-    fig.tight_layout(rect=(0, 0, 1, _extent(fig, key).y0 - 0.01))
+    head_and_fit(fig, title, legend=(ours + handles, [h.get_label() for h in ours] + legend, 8))
     return fig
 
 

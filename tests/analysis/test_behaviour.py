@@ -234,3 +234,30 @@ def test_overlaid_runs_get_names_that_tell_them_apart_and_files_that_do_not_coll
     assert [label_of(m) for m in metas] == ["medium-d20-det", "medium-ahead-d20-det"]
     assert run_label(metas[1]) == "full (deterministic) · medium-ahead"
     assert run_label({**metas[1], "tag": ""}) == "full (deterministic)"
+
+
+
+@pytest.mark.parametrize("width_in", [6.5, 18.4])
+def test_a_figure_title_over_many_runs_is_wrapped_to_the_figure_and_keeps_every_run(width_in):
+    import matplotlib.pyplot as plt
+
+    from rtmr.eval.behaviour import Records
+    from rtmr.eval.behaviour_figures import title
+    from rtmr.viz.plots import _extent, head_and_fit
+
+    names = ["full_seed2", "fixed-clock-10_seed2", "fixed-clock-20_seed3", "full_seed3"]
+    records = [Records({"env": "Warehouse-v2", "method": n.split("_")[0], "tag": n, "preset": "medium", "delay": "20",
+                        "deterministic": True, "episodes": 256}, {}, {}) for n in names]
+    fig, axes = plt.subplots(1, 4, figsize=(width_in, 4))
+    for ax in axes:
+        ax.set_title("a panel")
+    head_and_fit(fig, title(records, "When requests are made"), 9)
+    fig.canvas.draw()
+    (heading,) = fig.texts
+    box = _extent(fig, heading)
+    assert 0.0 <= box.x0 and box.x1 <= 1.0, "the title runs off the figure"
+    text = heading.get_text()
+    assert text.startswith("When requests are made\n") and all(n in text.replace("\n", " ") for n in names)
+    renderer = fig.canvas.get_renderer()
+    assert all(ax.get_tightbbox(renderer).transformed(fig.transFigure.inverted()).y1 <= box.y0 for ax in axes)
+    plt.close(fig)
