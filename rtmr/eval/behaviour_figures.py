@@ -179,7 +179,7 @@ def plot_timelines(records: Records, path: str, n: int = 3) -> None:
         axes[row, 0].set_ylabel(name, fontsize=8)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     head_and_fit(fig, title([records], "Episode timelines (vertical band: the outcome at the last step)"), 9,
-                 legend=(handles, labels, 7) if episodes and handles else None)
+                 legend=(handles, labels, 7) if handles else None)
     fig.savefig(path, dpi=70)
     plt.close(fig)
 

@@ -13,11 +13,12 @@ import numpy as np
 from rtmr.train.methods import method_label, method_order
 
 
-#: Characters per line of a figure's title before it wraps (a table's note can be long).
-TITLE_WIDTH = 140
+def title_chars(width_in: float, fontsize: float) -> int:
+    """About how many characters of ``fontsize`` points fit across ``width_in`` inches."""
+    return int(width_in * 72 / (0.6 * fontsize))
 
 
-def wrap_title(title: str, width: int = TITLE_WIDTH) -> str:
+def wrap_title(title: str, width: int) -> str:
     """``title`` with each of its lines wrapped at ``width`` characters, so none runs off the figure;
     only at spaces, so a name such as ``fixed-clock-20`` stays whole."""
     return "\n".join(textwrap.fill(line, width, break_on_hyphens=False) if line else line for line in title.split("\n"))
@@ -29,13 +30,14 @@ def _extent(fig, artist):
 
 
 def head_and_fit(fig, title: str, fontsize: float = 10, legend: tuple | None = None) -> None:
-    """Lay out ``fig``: ``title`` at the top (wrapped to the figure's width), then ``legend`` = (handles, labels, font size) under it
-    in one row (one column if a row is wider than the figure), then the axes fitted into the rest.
-    Each is placed from the measured extent of the one above, so a title of any length neither
-    overlaps the legend nor leaves a gap above the axes. The title is figure text, not a suptitle,
-    for which ``tight_layout`` would make room a second time."""
-    width = int(fig.get_figwidth() * 72 / (0.6 * fontsize))  # characters of this size across the figure
-    heading = fig.text(0.5, 0.99, wrap_title(title, width), fontsize=fontsize, ha="center", va="top")
+    """Lay out ``fig``: ``title`` at the top, wrapped to the figure's width; then ``legend`` =
+    (handles, labels, font size) under it in one row (one column if a row is wider than the
+    figure); then the axes fitted into the rest. Each is placed from the measured extent of the one
+    above, so a title of any length neither overlaps the legend nor leaves a gap above the axes.
+    The title is figure text, not a suptitle, for which ``tight_layout`` would make room a second
+    time."""
+    title = wrap_title(title, title_chars(fig.get_figwidth(), fontsize))
+    heading = fig.text(0.5, 0.99, title, fontsize=fontsize, ha="center", va="top")
     below = _extent(fig, heading).y0 - 0.01
     if legend is not None:
         handles, labels, size = legend
@@ -66,8 +68,8 @@ def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, t
 
 
 def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str):
-    """A matplotlib figure of bar charts, one panel per metric: our means with 95% intervals per method, the paper's as
-    black diamonds with their own intervals. A bar at the axis' end (0 or 100 %) carries its value,
+    """A matplotlib figure of bar charts, one panel per metric: our means with 95% intervals per
+    method, the paper's as black diamonds with their own intervals. A bar at the axis' end (0 or 100 %) carries its value,
     so a clipped bar cannot pass for a missing one. A method with one seed has no interval: its bar
     has no error bar (not a zero-width one) and is hatched, and the legend says so.
 
@@ -80,10 +82,10 @@ def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str
         title: the figure's title (long lines are wrapped).
     """
     plt = _pyplot()
-    title = wrap_title(title)
-    lines = title.count("\n") + 1
+    width = 4.2 * len(panels)
+    lines = wrap_title(title, title_chars(width, 10)).count("\n") + 1  # as head_and_fit will wrap it
     height = 4.2 + 0.25 * max(0, lines - 3)  # room for a long title, the panels keep their height
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), height))
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, height))
     x = np.arange(len(methods))
     labels = [method_label(m).replace(" While ", "\nwhile ").replace("Fixed Frequency ", "Fixed ") for m in methods]
     for ax, panel in zip(np.atleast_1d(axes), panels):

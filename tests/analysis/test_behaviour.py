@@ -236,7 +236,6 @@ def test_overlaid_runs_get_names_that_tell_them_apart_and_files_that_do_not_coll
     assert run_label({**metas[1], "tag": ""}) == "full (deterministic)"
 
 
-
 @pytest.mark.parametrize("width_in", [6.5, 18.4])
 def test_a_figure_title_over_many_runs_is_wrapped_to_the_figure_and_keeps_every_run(width_in):
     import matplotlib.pyplot as plt
