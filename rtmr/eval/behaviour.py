@@ -322,6 +322,8 @@ SUMMARY_COLUMNS = (
     ("in_flight", "in flight at end / ep", "{:.2f}"),
     ("share_while_waiting", "requests while waiting", "{:.0%}"),
     ("requests_before_first_plan", "requests before the first plan / ep", "{:.2f}"),
+    ("no_request_share", "episodes without a request", "{:.0%}"),
+    ("first_request_t", "first request at t (median)", "{:.0f}"),
     ("plan_age_at_request", "plan age at request", "{:.1f}"),
     ("goal_moved_at_request", "goal moved at request", "{:.1f}"),
     ("blocked_at_request", "plan blocked at request", "{:.0%}"),
@@ -355,6 +357,16 @@ def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.nd
     return (s["outcome"] == outcome) & (s["t"] >= length - n)
 
 
+def first_request_steps(records: Records) -> np.ndarray:
+    """[E] float: t of each episode's first request, NaN for an episode without one."""
+    s = records.steps
+    req = s["request"].astype(bool)
+    out = np.full(len(records.episodes["episode"]), np.inf)
+    np.minimum.at(out, s["episode"][req], s["t"][req].astype(float))
+    out[np.isinf(out)] = np.nan
+    return out
+
+
 def _last_wait(records: Records) -> np.ndarray:
     """[E] w_t on each episode's last step (> 0: it ended while a plan was in progress; for
     Freeze, while standing still by the method's rule)."""
@@ -373,6 +385,7 @@ def summarise(records: Records) -> dict[str, Any]:
     with_plan = req & s["has_plan"].astype(bool)
     nanmean = lambda v: float(np.nanmean(v)) if np.size(v) and not np.all(np.isnan(v)) else float("nan")  # noqa: E731
     intervals = request_intervals(records)
+    first = first_request_steps(records)
     still = stay = np.zeros(0, bool)
     timeouts = last_steps(records)
     if timeouts.any():
@@ -395,6 +408,8 @@ def summarise(records: Records) -> dict[str, Any]:
         "in_flight": float(ep["plans_in_flight"].mean()),
         "share_while_waiting": float((req & (s["wait"] > 0)).sum() / n_req) if n_req else float("nan"),
         "requests_before_first_plan": float((req & ~s["has_plan"].astype(bool)).sum() / max(len(ep["episode"]), 1)),
+        "no_request_share": float(np.mean(np.isnan(first))) if first.size else float("nan"),
+        "first_request_t": float(np.nanmedian(first)) if not np.all(np.isnan(first)) else float("nan"),
         "plan_age_at_request": nanmean(s["plan_age"][with_plan].astype(float)),
         "goal_moved_at_request": nanmean(s["goal_moved"][with_plan]),
         "blocked_at_request": nanmean(s["plan_blocked"][with_plan]),

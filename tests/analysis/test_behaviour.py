@@ -62,11 +62,13 @@ def test_plan_sources_follow_the_latest_request_before_each_delivery():
 
 def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps_wait():
     # three episodes: a collision while waiting (w = 7 on its last step), a collision after the
-    # plan arrived (w = 0), a success while waiting; summarise reads only each episode's last step
+    # plan arrived (w = 0), a success while waiting; summarise reads only each episode's last step.
+    # Episode 0 first requests at t = 2, episode 1 at t = 0, episode 2 never.
     episode = np.array([0, 0, 0, 1, 1, 2, 2])
     wait = np.array([0, 8, 7, 3, 0, 2, 1])
     zeros = np.zeros(len(episode), np.int64)
-    steps = {"episode": episode, "t": np.array([0, 1, 2, 0, 1, 0, 1]), "wait": wait, "request": zeros,
+    request = np.array([0, 0, 1, 1, 0, 0, 0])
+    steps = {"episode": episode, "t": np.array([0, 1, 2, 0, 1, 0, 1]), "wait": wait, "request": request,
              "has_plan": zeros, "plan_age": zeros, "goal_moved": np.full(len(episode), np.nan),
              "plan_blocked": np.full(len(episode), np.nan), "p_request": np.zeros(len(episode)),
              "policy_request": zeros, "control": zeros, "agent_x": zeros, "agent_y": zeros, "deliver": zeros,
@@ -78,6 +80,8 @@ def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps
     summary = behaviour.summarise(behaviour.Records({}, steps, episodes))
     assert summary["collision_rate"] == pytest.approx(2 / 3)
     assert summary["collision_while_waiting_rate"] == pytest.approx(1 / 3)
+    assert summary["no_request_share"] == pytest.approx(1 / 3)
+    assert summary["first_request_t"] == pytest.approx(1.0)  # the median of t = 2 and t = 0
 
 
 def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
@@ -260,3 +264,14 @@ def test_a_figure_title_over_many_runs_is_wrapped_to_the_figure_and_keeps_every_
     renderer = fig.canvas.get_renderer()
     assert all(ax.get_tightbbox(renderer).transformed(fig.transFigure.inverted()).y1 <= box.y0 for ax in axes)
     plt.close(fig)
+
+
+def test_first_request_is_the_earliest_per_episode_and_episodes_without_one_are_counted():
+    # episode 0 requests at t = 2 and 4, episode 1 never, episode 2 at t = 0; rows of episode 2
+    # come first and out of t order, so nothing rests on the row order
+    episode = np.array([2, 2, 0, 0, 0, 0, 0, 1, 1])
+    t = np.array([1, 0, 0, 1, 2, 3, 4, 0, 1])
+    request = np.array([0, 1, 0, 0, 1, 0, 1, 0, 0])
+    records = behaviour.Records({}, {"episode": episode, "t": t, "request": request}, {"episode": np.arange(3)})
+    first = behaviour.first_request_steps(records)
+    np.testing.assert_array_equal(first, [2.0, np.nan, 0.0])
