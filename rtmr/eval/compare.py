@@ -168,8 +168,13 @@ def pair(base: dict[int, dict], other: dict[int, dict], metric: str, scale: floa
     return Paired(metric, tuple(seeds), sum(a) / len(a), sum(b) / len(b), diff.mean, diff.half_width, len(a))
 
 
+def decimals(scale: float) -> int:
+    """Decimals a compared value is written with: one for rates in points (scale 100), else two."""
+    return 1 if scale == 100.0 else 2
+
+
 def _cell(p: Paired, scale: float) -> str:
-    digits = 1 if scale == 100.0 else 2
+    digits = decimals(scale)
     change = f"{round(p.difference, digits) + 0.0:+.{digits}f}"  # + 0.0: no "-0.0"
     if p.beyond_noise is None:
         return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({change}, one seed; --by episode gives an interval)"

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from rtmr.core.validation import ConfigError
-from rtmr.eval.compare import METRICS, merged, pair
+from rtmr.eval.compare import METRICS, decimals, merged, pair
 from rtmr.eval.stats import mean_ci
 
 METHODS = ("full", "fixed-clock-20", "freeze")
@@ -46,14 +46,10 @@ def read_cell(spec: str) -> tuple[str, dict[str, dict[int, dict]]]:
     return label, {m: {s: v for s, v in seeds.items() if s in SEEDS} for m, seeds in runs.items()}
 
 
-def digits(metric: str) -> int:
-    return 1 if SCALE[metric] == 100.0 else 2
-
-
 def mean_cell(metric: str, values: list[float]) -> str:
     """Mean ± 95 % half-width, in points for rates; the mean alone for one value."""
     est = mean_ci([SCALE[metric] * v for v in values])
-    d = digits(metric)
+    d = decimals(SCALE[metric])
     return f"{est.mean:.{d}f}" if est.n < 2 else f"{est.mean:.{d}f} ± {est.half_width:.{d}f}"
 
 
@@ -62,7 +58,7 @@ def difference_cell(base: dict[int, dict], runs: dict[int, dict], metric: str) -
     p = pair(base, runs, metric, SCALE[metric])
     if p is None or len(p.seeds) < 2:
         return ""
-    d = digits(metric)
+    d = decimals(SCALE[metric])
     text = f"{p.difference:+.{d}f} ± {p.half_width:.{d}f}"
     return f"**{text}**" if p.beyond_noise else text
 
