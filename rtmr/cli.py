@@ -18,12 +18,12 @@ SUBCOMMANDS = {
     "demo": "rtmr.demo:demo",
     "render": "rtmr.viz.commands:render",
     "curves": "rtmr.viz.commands:curves",
-    "train": "rtmr.train.commands:train",
-    "evaluate": "rtmr.eval.commands:evaluate",
-    "reproduce": "rtmr.eval.commands:reproduce",
-    "compare": "rtmr.eval.compare:compare",
-    "table": "rtmr.eval.combine:table",
-    "analyze": "rtmr.eval.analyze:analyze",
+    "train": "rtmr.results.commands:train_command",
+    "evaluate": "rtmr.results.commands:evaluate",
+    "reproduce": "rtmr.sweep.commands:reproduce",
+    "compare": "rtmr.results.compare:compare",
+    "table": "rtmr.results.tabulate:table",
+    "analyze": "rtmr.analysis.analyze:analyze",
 }
 
 
@@ -66,9 +66,13 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     try:
         if args[:1] == ["train"]:  # its defaults depend on --preset: parsed by rtmr.train.commands
-            from rtmr.train.commands import main as train_main
+            from rtmr.results.commands import train as train_main
 
             return train_main(args[1:])
+        if args[:1] == ["reproduce"]:  # the sweep's flags, then rtmr train's (rtmr.sweep.commands)
+            from rtmr.sweep.commands import main as reproduce_main
+
+            return reproduce_main(args[1:])
         tyro.extras.subcommand_cli_from_dict(commands, args=args, prog="rtmr")
     except ConfigError as err:  # a bad value, an unknown name, a missing or mismatched run: the user's to fix
         name = next((a for a in args if a in commands), "")

@@ -1,5 +1,5 @@
 """The persistent XLA compilation cache shared by every rtmr process: the command line and the Ray
-workers of ``rtmr reproduce --ray`` (``rtmr.eval.cluster``)."""
+workers of ``rtmr reproduce --ray`` (``rtmr.sweep.cluster``)."""
 
 from __future__ import annotations
 

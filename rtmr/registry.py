@@ -46,6 +46,55 @@ def names() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def family(name: str) -> str:
+    """The registered name without its version: ``Warehouse-v2`` -> ``Warehouse``."""
+    base, _, version = name.rpartition("-v")
+    return base if base and version.isdigit() else name
+
+
+def _default_values(cls: type) -> dict[str, Any]:
+    """Every setting of ``cls`` that has a default: its constructor's keywords and its tunable
+    settings (the fields of ``config_class``, or the keywords of ``default_params``)."""
+    out = {}
+    for fn in (cls.__init__, cls.default_params):
+        for p in inspect.signature(fn).parameters.values():
+            if p.name != "self" and p.default is not inspect.Parameter.empty:
+                out[p.name] = p.default
+    if cls.config_class is not None:
+        for f in dataclasses.fields(cls.config_class):
+            if f.default is not dataclasses.MISSING:
+                out[f.name] = f.default
+    return out
+
+
+def identity(name: str, plan_cost: float = 0.01, options: dict[str, Any] | None = None) -> tuple[str, dict[str, Any]]:
+    """The registered name and the settings that differ from it, of an environment configured as
+    ``name`` with r^p ``plan_cost`` and ``options``: of every version of ``name``'s family, the
+    one whose settings leave the fewest differences (the newest on a tie), so a configuration that
+    equals a registered version is recorded under that version with ``{}``. r^p is ``plan_cost``
+    among the differences when it is not the paper's 0.01.
+
+    >>> identity("Warehouse-v1", options={"collision_refund": 1.0})
+    ('Warehouse-v2', {})
+    """
+    key = _canonical(name)
+    cls = _REGISTRY[key]()
+    base = {**_default_values(cls), "plan_cost": 0.01}
+    wanted = {**base, **_DEFAULTS[key], **(options or {}), "plan_cost": float(plan_cost)}
+    best: tuple[int, int, str, dict[str, Any]] | None = None
+    for other in _REGISTRY:
+        if family(other) != family(key) or _REGISTRY[other]() is not cls:
+            continue
+        theirs = {**base, **_DEFAULTS[other]}
+        diff = {k: v for k, v in sorted(wanted.items()) if k not in theirs or theirs[k] != v}
+        version = int(other.rpartition("-v")[2]) if other.rpartition("-v")[2].isdigit() else 0
+        rank = (len(diff), -version)
+        if best is None or rank < best[:2]:
+            best = (*rank, other, diff)
+    assert best is not None
+    return best[2], best[3]
+
+
 def _keywords(fn: Callable) -> list[str]:
     return [p for p in inspect.signature(fn).parameters if p != "self"]
 

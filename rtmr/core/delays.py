@@ -45,6 +45,18 @@ class DelayDistribution:
             return f"fixed({int(values[0])})"
         return "categorical(" + ", ".join(f"{v}:{p:.3g}" for v, p in zip(values, probs)) + ")"
 
+    def text(self) -> str:
+        """The distribution in the syntax ``parse`` (and ``--delay``) reads: ``20``,
+        ``uniform:10:30``, or ``categorical:2=0.5,20=0.5``."""
+        values = np.asarray(self.values)
+        probs = np.asarray(self.probs, dtype=np.float64)
+        if values.size == 1:
+            return str(int(values[0]))
+        consecutive = bool(np.all(np.diff(values) == 1)) and np.allclose(probs, probs[0], rtol=1e-5)
+        if consecutive:
+            return f"uniform:{int(values[0])}:{int(values[-1])}"
+        return "categorical:" + ",".join(f"{int(v)}={p:.6g}" for v, p in zip(values, probs))
+
 
 def fixed(delay: int) -> DelayDistribution:
     """δ = ``delay`` on every request."""
@@ -84,3 +96,39 @@ def as_distribution(delay: int | DelayDistribution) -> DelayDistribution:
 def _check_delays(values: Sequence[int], field: str) -> None:
     for v in values:
         require(is_int(v) and v >= 1, field, v, "an integer number of steps >= 1")
+
+
+def parse(text: str | int) -> DelayDistribution:
+    """``"20"`` fixed, ``"uniform:10:30"``, or ``"categorical:2=0.5,20=0.5"`` -> a distribution.
+    ``describe``'s ``fixed(20)`` and ``categorical(2:0.5, 20:0.5)`` (evaluation files written before
+    2026-12-20 recorded δ so) are read too."""
+    import re
+
+    text = str(text).strip()
+    old = re.fullmatch(r"(fixed|categorical)\((.*)\)", text)
+    if old:
+        text = old.group(2) if old.group(1) == "fixed" else "categorical:" + ",".join(
+            pair.strip().replace(":", "=") for pair in old.group(2).split(","))
+    try:
+        if text.isdigit():
+            return fixed(int(text))
+        kind, _, rest = text.partition(":")
+        if kind == "uniform":
+            low, high = rest.split(":")
+            return uniform(int(low), int(high))
+        if kind == "categorical":
+            pairs = [p.split("=") for p in rest.split(",")]
+            return categorical([int(v) for v, _ in pairs], [float(w) for _, w in pairs])
+    except ValueError as err:
+        if isinstance(err, ConfigError):
+            raise
+    raise ConfigError(
+        f"delay={text!r} is not allowed: delay must be an integer >= 1, 'uniform:LOW:HIGH' or "
+        "'categorical:D1=W1,D2=W2,...'"
+    )
+
+
+def canonical(text: str | int) -> str:
+    """``text`` as the one spelling of its distribution (``DelayDistribution.text``), so that equal
+    delays are equal cells of a results table: ``" 20"`` and ``fixed(20)`` are ``20``."""
+    return parse(text).text()

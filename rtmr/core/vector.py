@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from rtmr.core.batching import map_where
 from rtmr.core.interface import Environment, TimeStep
@@ -229,3 +230,18 @@ def record_episode(env: Any, params: Any, act: Callable[[jax.Array, Any, Any], j
         if bool(ts.done):
             break
     return out
+
+
+def in_chunks(total: int, size: int, run: Callable[[int, int], dict[str, Any]], axis: int = 0,
+              progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
+    """``total`` items in chunks of ``size`` (a compiled function's fixed batch), on the host:
+    ``run(start, keep)`` computes the chunk from item ``start`` and returns arrays holding what
+    counts of it (its first ``keep`` items; the last chunk is padded); they are joined along
+    ``axis``. ``progress(done, total)`` after each chunk."""
+    parts = []
+    for start in range(0, total, size):
+        keep = min(size, total - start)
+        parts.append({k: np.asarray(v) for k, v in jax.device_get(run(start, keep)).items()})
+        if progress is not None:
+            progress(start + keep, total)
+    return {k: np.concatenate([p[k] for p in parts], axis=axis) for k in parts[0]}

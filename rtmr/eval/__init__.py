@@ -1,1 +1,1 @@
-"""Evaluation, statistics, tables and the reproduction pipeline."""
+"""Evaluation of trained policies and the statistics of its results."""

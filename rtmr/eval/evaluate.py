@@ -22,7 +22,7 @@ import numpy as np
 
 from rtmr.core.validation import ConfigError
 from rtmr.core.realtime import RealTimeEnv, RealTimeParams
-from rtmr.core.vector import episode_keys, run_episodes, summary_name
+from rtmr.core.vector import episode_keys, in_chunks, run_episodes, summary_name
 
 #: Root of every evaluation key; independent of the training seeds (which start from 0).
 EVAL_SEED = 2_048_000_020
@@ -75,15 +75,11 @@ def evaluate(
         raise ValueError(f"episodes={episodes} is not allowed: it must be >= 1")
     batch = min(batch, episodes)
     rollout = make_rollout(env, act, horizon(params))
-    chunks = []
-    for start in range(0, episodes, batch):
-        ids = jnp.arange(start, start + batch, dtype=jnp.int32)
-        out = jax.device_get(rollout(params, ids))
-        keep = min(batch, episodes - start)
-        chunks.append({k: np.asarray(v)[:keep] for k, v in out.items()})
-        if progress is not None:
-            progress(start + keep, episodes)
-    per_episode = {k: np.concatenate([c[k] for c in chunks]) for k in chunks[0]}
+    def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
+        out = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))
+        return {k: np.asarray(v)[:keep] for k, v in out.items()}
+
+    per_episode = in_chunks(episodes, batch, chunk, progress=progress)
     if not per_episode["done"].all():
         raise RuntimeError("an evaluation episode did not end within the horizon; is 'horizon' the time limit?")
     return {"summary": summarise(per_episode), "episodes": {k: v.tolist() for k, v in per_episode.items()}}

@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated
 
 import tyro
 
 from rtmr.train.config import RunOptions, TrainConfig
 from rtmr.train.curriculum import scale_stages, single_stage
-
-PresetName = Literal["smoke", "quick", "medium", "paper"]
+from rtmr.train.presets import PresetName
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,27 +72,10 @@ def _preset_name(argv: list[str]) -> str:
     return check_preset(name)
 
 
-def parse(argv: list[str]) -> TrainCommand:
+def parse(argv: list[str], prog: str = "rtmr train") -> TrainCommand:
     """``argv`` (the words after ``rtmr train``) as a ``TrainCommand``; ``ConfigError`` for a bad value."""
     from rtmr.train.presets import preset
 
     name = _preset_name(argv)
     default = TrainCommand(preset=name, config=preset(name))
-    return tyro.cli(TrainCommand, default=default, args=argv, prog="rtmr train")
-
-
-def main(argv: list[str]) -> None:
-    """``rtmr train ARGS``."""
-    from rtmr.train.loop import train_run
-
-    config, run = parse(argv).resolved()
-    train_run(config, run)
-
-
-def train() -> None:
-    """Train a policy with PPO and the delay curriculum; writes a run folder (rtmr train --help).
-
-    The entry ``rtmr --help`` lists. ``rtmr.cli`` hands ``rtmr train ARGS`` to ``main`` before tyro
-    sees them, because the defaults depend on ``--preset``; called directly, this trains the
-    ``quick`` preset's defaults."""
-    main([])
+    return tyro.cli(TrainCommand, default=default, args=argv, prog=prog)

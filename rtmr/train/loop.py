@@ -28,7 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from rtmr.core.validation import ConfigError
-from rtmr.core.vector import episode_limit, run_first_episodes, summary_name
+from rtmr.core.vector import episode_limit, in_chunks, run_first_episodes, summary_name
 from rtmr.train import checkpoint as ckpt
 from rtmr.train.config import RunOptions, TrainConfig, config_hash, to_json
 from rtmr.train.curriculum import StageSchedule
@@ -102,12 +102,13 @@ class Trainer:
             fn = jax.vmap(one_seed, in_axes=(0, 0, None, None))
             self._evaluate[chunk, deterministic] = jax.jit(counted_eval(self.trace_counts, fn))
         env_params = with_delay(self.base_params, delay)
-        parts = []
-        for i in range(-(-episodes // chunk)):
+        def one_chunk(start: int, keep: int) -> dict[str, np.ndarray]:
+            i = start // chunk
             keys = jax.vmap(lambda r: jax.random.fold_in(jax.random.fold_in(r, tag), i))(self.eval_roots)
-            parts.append(jax.device_get(self._evaluate[chunk, deterministic](state_params, keys, env_params,
-                                                                             self.method_code)))
-        per_episode = {k: np.concatenate([p[k] for p in parts], axis=1)[:, :episodes] for k in parts[0]}
+            out = jax.device_get(self._evaluate[chunk, deterministic](state_params, keys, env_params, self.method_code))
+            return {k: np.asarray(v)[:, :keep] for k, v in out.items()}  # [S, keep]
+
+        per_episode = in_chunks(episodes, chunk, one_chunk, axis=1)
         return {summary_name(k): v.astype(np.float64).mean(axis=1) for k, v in per_episode.items()}
 
 
@@ -339,6 +340,8 @@ def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, f
     episodes = config.eval.final_episodes
     seeds = config.seeds
     mode = config.eval.deterministic
+    from rtmr.provenance import machine, today
+
     summary: dict[str, Any] = {
         "env": config.env.name,
         "method": config.method,
@@ -346,6 +349,8 @@ def final_evaluation(trainer: Trainer, state: TrainState, config: TrainConfig, f
         "episodes_per_seed": episodes,
         "deterministic": mode,
         "env_steps": steps,
+        "machine": machine(),
+        "date": today(),
     }
     for label, deterministic in (("", mode), ("sampled" if mode else "deterministic", not mode)):
         progress.log(f"final evaluation{' (' + label + ')' if label else ''}: {episodes} episodes per seed at δ={delay}")

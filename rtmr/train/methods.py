@@ -136,9 +136,21 @@ def method_label(method: str | Method) -> str:
 
 
 def method_order(methods: Sequence[str]) -> list[str]:
-    """The paper's row order first, then any other methods alphabetically."""
-    known = [m for m in paper_methods() if m in methods]
-    return known + sorted(m for m in methods if m not in known)
+    """The paper's row order: Freeze, Avoid, the fixed schedules by N (every reading of Fixed
+    Frequency (N) in the paper's place, the clock reading first), ``full``; then anything else
+    alphabetically."""
+    readings = ("fixed-clock", "fixed", "fixed-literal")
+
+    def key(name: str) -> tuple:
+        try:
+            m = parse_method(name)
+        except ConfigError:
+            return (4, 0, 0, name)
+        if m.kind in readings:
+            return (2, m.interval, readings.index(m.kind), name)
+        return ({"freeze": 0, "avoid": 1, "full": 3}[m.kind], 0, 0, name)
+
+    return sorted(methods, key=key)
 
 
 def avoid_control(image: jax.Array) -> jax.Array:

@@ -4,7 +4,7 @@
   unrolls, 8 minibatches of 256 sequences, 4 passes, lr 3e-4, γ 0.99, ε 0.2, no entropy bonus,
   10 deterministic evaluations per stage; stages (δ, steps) = (2, 1e7), (10, 1e7), (20, 3e7);
   final evaluation on 2048 episodes at δ = 20.
-* ``quick``: minutes on a 2-core CPU (about 3 per run). Differs from Table 3 so that learning shows
+* ``quick``: minutes a run on a 2-core CPU. Differs from Table 3 so that learning shows
   sooner and a whole reproduction (7 methods x 2 environments x 3 seeds) fits an afternoon: 64
   environments, 16 minibatches of 32 sequences, 2 passes (32 Adam steps per 16,384-step iteration,
   4x more per sample than Table 3), lr 5e-4, the curriculum shortened to (2, 0.5M), (10, 0.15M),
@@ -23,13 +23,17 @@ Command-line overrides are applied on top (``rtmr.train.commands``).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from typing import Any, Literal, get_args
 
 from rtmr.core.validation import require
 from rtmr.train.config import EnvConfig, EvalConfig, NetworkConfig, PPOConfig, TrainConfig
 from rtmr.train.curriculum import CurriculumConfig, Stage
 from rtmr.versions import NEWEST
 
-PRESETS = ("smoke", "quick", "medium", "paper")
+#: The presets' names, for the command lines (``rtmr train --preset``, ``rtmr reproduce --preset``).
+PresetName = Literal["smoke", "quick", "medium", "paper"]
+PRESETS: tuple[str, ...] = get_args(PresetName)
 
 
 def paper() -> TrainConfig:
@@ -54,7 +58,7 @@ def quick() -> TrainConfig:
 
 
 def medium() -> TrainConfig:
-    """At most 15 minutes a run on a 2-core CPU (about 11 for Warehouse), with Table 3's evaluation
+    """At most 15 minutes a run on a 2-core CPU (measured: ``docs/results/README.md``), with Table 3's evaluation
     (deterministic, 2048 final episodes): quick's PPO settings at 4.2× quick's steps. Table 3's own
     PPO at a tenth of the paper's steps was tried first and failed the criterion written for this
     choice (``docs/results/medium/README.md``)."""
@@ -82,6 +86,29 @@ def smoke() -> TrainConfig:
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """A preset: its ``TrainConfig`` and what a sweep of it (``rtmr reproduce``) runs by default."""
+
+    build: Callable[[], TrainConfig]
+    seeds: int
+    """Seeds per method (the paper: 20)."""
+    episodes: int
+    """Evaluation episodes per seed of a sweep's final evaluation."""
+    assumed_sps: float
+    """Training speed assumed for a sweep's first time estimate, before any run is measured
+    (steps per second, one seed, 2-core CPU)."""
+
+
+SWEEPS = {
+    "smoke": Preset(smoke, seeds=2, episodes=16, assumed_sps=2000.0),
+    "quick": Preset(quick, seeds=3, episodes=512, assumed_sps=3000.0),
+    "medium": Preset(medium, seeds=5, episodes=2048, assumed_sps=6000.0),
+    "paper": Preset(paper, seeds=20, episodes=2048, assumed_sps=3000.0),
+}
+assert tuple(SWEEPS) == PRESETS
+
+
 def check_preset(name: str) -> str:
     """``name`` if it is a preset's, else ``ConfigError`` naming the presets."""
     require(name in PRESETS, "preset", name, f"one of {', '.join(PRESETS)}")
@@ -90,6 +117,27 @@ def check_preset(name: str) -> str:
 
 def preset(name: str, env: str = NEWEST["warehouse"], method: str = "full", seed: int = 0, num_seeds: int = 1) -> TrainConfig:
     """The preset ``name`` for an environment and method."""
-    config = {"smoke": smoke, "quick": quick, "medium": medium, "paper": paper}[check_preset(name)]()
+    config = SWEEPS[check_preset(name)].build()
     return dataclasses.replace(config, env=EnvConfig(name=env), method=method, seed=seed, num_seeds=num_seeds)
 
+
+def beyond_preset(config: TrainConfig) -> dict[str, Any]:
+    """The settings of a ``TrainConfig`` beyond its preset's, other than the environment, method
+    and seeds (a row's ``env``, ``options``, ``method`` and ``seed``): ``{"ppo.learning_rate": 0.001}``."""
+    from rtmr.train.config import to_json
+
+    plain = to_json(preset(config.preset))
+    ours = to_json(config)
+    out: dict[str, Any] = {}
+
+    def walk(a: Any, b: Any, prefix: str) -> None:
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in sorted(set(a) | set(b)):
+                walk(a.get(k), b.get(k), f"{prefix}{k}.")
+        elif a != b:
+            out[prefix[:-1]] = b
+
+    for section in sorted(set(plain) | set(ours)):
+        if section not in ("env", "method", "seed", "num_seeds", "preset"):
+            walk(plain.get(section), ours.get(section), f"{section}.")
+    return out

@@ -90,7 +90,7 @@ class Progress:
         process started) and the time left at that rate."""
         sps = self._rate_since_start(steps) if self.sps is None else self.sps
         left = max(self.total - steps, 0)
-        eta = "?" if sps <= 0 else _duration(left / sps)
+        eta = "?" if sps <= 0 else duration(left / sps)
         return f"{100 * steps / max(self.total, 1):.1f} % of {self.total:,} steps, {sps:,.0f} steps/s, {eta} left"
 
     def close(self) -> None:
@@ -98,8 +98,8 @@ class Progress:
             self.bar.stop()
 
 
-def _duration(seconds: float) -> str:
-    """12 s, 7 min, 1 h 05 min."""
+def duration(seconds: float) -> str:
+    """A duration as every progress line writes it: 12 s, 7 min, 1 h 05 min."""
     seconds = int(round(seconds))
     if seconds < 60:
         return f"{seconds} s"

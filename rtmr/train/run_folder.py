@@ -7,6 +7,8 @@ Layout::
       checkpoints/           <env_steps:012d>[-stage<i>].msgpack (``rtmr.train.checkpoint``)
       metrics.jsonl          every record; train.csv and eval.csv one row per seed; tb/seed<k>/
       final_eval.json        the final evaluation
+      runs.csv               its evaluations as rows of the results table (written by the command
+                             line: rtmr.results.table.write_folder)
 
 A new run refuses a folder that already holds one; a resumed run must have the same config hash
 as the folder and its newest checkpoint. A refused run changes nothing in the folder.

@@ -78,7 +78,7 @@ def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str
         panels: per metric, {"title", "unit" ("%" or ""), "means", "half_widths", "paper_means",
             "paper_half_widths"} (lists over ``methods``; a half-width None where a method has one
             seed, a paper value None where the paper has none), as
-            ``rtmr.eval.tables.metric_panels`` makes them.
+            ``rtmr.results.report.metric_panels`` makes them.
         title: the figure's title (long lines are wrapped).
     """
     plt = _pyplot()

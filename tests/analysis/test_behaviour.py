@@ -12,7 +12,7 @@ import pytest
 from PIL import Image
 
 import rtmr
-from rtmr.eval import behaviour
+from rtmr.analysis import records as behaviour
 from rtmr.eval.evaluate import EVAL_SEED, evaluate
 from rtmr.train import policy as policy_lib
 from rtmr.train import distribution
@@ -77,7 +77,7 @@ def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps
     episodes = {"episode": np.arange(3), "outcome": np.array(["collision", "collision", "success"]),
                 "length": np.array([3, 2, 2]), **{k: np.zeros(3) for k in (
                     "plans_requested", "plans_delivered", "plans_discarded", "plans_in_flight")}}
-    summary = behaviour.summarise(behaviour.Records({}, steps, episodes))
+    summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, episodes))
     assert summary["collision_rate"] == pytest.approx(2 / 3)
     assert summary["collision_while_waiting_rate"] == pytest.approx(1 / 3)
     assert summary["no_request_share"] == pytest.approx(1 / 3)
@@ -226,8 +226,8 @@ def test_freeze_records_the_executed_control_stay_while_waiting(loaded, determin
 
 
 def test_overlaid_runs_get_names_that_tell_them_apart_and_files_that_do_not_collide(tmp_path):
-    from rtmr.eval.analyze import label_of, run_names
-    from rtmr.eval.behaviour_figures import run_label
+    from rtmr.analysis.analyze import label_of, run_names
+    from rtmr.analysis.figures import run_label
 
     line, ahead = tmp_path / "medium/warehouse/full/seed0", tmp_path / "medium-ahead/warehouse/full/seed0"
     assert run_names([str(line), str(ahead)]) == ["medium", "medium-ahead"]
@@ -244,12 +244,12 @@ def test_overlaid_runs_get_names_that_tell_them_apart_and_files_that_do_not_coll
 def test_a_figure_title_over_many_runs_is_wrapped_to_the_figure_and_keeps_every_run(width_in):
     import matplotlib.pyplot as plt
 
-    from rtmr.eval.behaviour import Records
-    from rtmr.eval.behaviour_figures import title
+    from rtmr.analysis.records import Behaviour
+    from rtmr.analysis.figures import title
     from rtmr.viz.plots import _extent, head_and_fit
 
     names = ["full_seed2", "fixed-clock-10_seed2", "fixed-clock-20_seed3", "full_seed3"]
-    records = [Records({"env": "Warehouse-v2", "method": n.split("_")[0], "tag": n, "preset": "medium", "delay": "20",
+    records = [Behaviour({"env": "Warehouse-v2", "method": n.split("_")[0], "tag": n, "preset": "medium", "delay": "20",
                         "deterministic": True, "episodes": 256}, {}, {}) for n in names]
     fig, axes = plt.subplots(1, 4, figsize=(width_in, 4))
     for ax in axes:
@@ -272,6 +272,6 @@ def test_first_request_is_the_earliest_per_episode_and_episodes_without_one_are_
     episode = np.array([2, 2, 0, 0, 0, 0, 0, 1, 1])
     t = np.array([1, 0, 0, 1, 2, 3, 4, 0, 1])
     request = np.array([0, 1, 0, 0, 1, 0, 1, 0, 0])
-    records = behaviour.Records({}, {"episode": episode, "t": t, "request": request}, {"episode": np.arange(3)})
+    records = behaviour.Behaviour({}, {"episode": episode, "t": t, "request": request}, {"episode": np.arange(3)})
     first = behaviour.first_request_steps(records)
     np.testing.assert_array_equal(first, [2.0, np.nan, 0.0])

@@ -2,7 +2,7 @@
 
 The cluster is one head node bound to 127.0.0.1 with 2 CPUs, so two worker processes train at a
 time (``--cpus-per-run 1``). One run's worker is killed with SIGKILL after its first checkpoint
-(``cluster.KILL_HOOK``); Ray retries the task and the run must finish from its checkpoint with the
+(``tests/ray_hooks/sitecustomize.py``, on the cluster's path); Ray retries the task and the run must finish from its checkpoint with the
 metrics of an uninterrupted run.
 """
 
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import pytest
 
-from rtmr.eval.cluster import EXTRA, KILL_HOOK, Block, plan_blocks, side_file
-from rtmr.eval.runs import RunSpec
+from rtmr.sweep.cluster import EXTRA, Block, plan_blocks, side_file
+from rtmr.sweep.specs import RunSpec
 
 KILLED = "warehouse/full/seed1"
 SMOKE_STEPS = 768  # three stages of 256 steps
@@ -50,7 +50,9 @@ def cluster():
         "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
         "RAY_USAGE_STATS_ENABLED": "0",
         "JAX_PLATFORMS": "cpu",
-        KILL_HOOK: KILLED,
+        "RTMR_RAY_TEST_SIGKILL_RUN": KILLED,
+        "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[1] / "ray_hooks"),
+                                       *filter(None, [os.environ.get("PYTHONPATH")])]),
     }
     ray_cli = Path(sys.executable).with_name("ray")
     log = open(Path(temp) / "head.log", "w+")
@@ -96,7 +98,7 @@ def _summaries(folder: Path) -> list[dict]:
 
 @pytest.mark.slow
 def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_nothing(cluster, tmp_path):
-    from rtmr.eval.runs import ENVS, evaluate_run
+    from rtmr.eval.runs import evaluate_run
     from rtmr.train.config import RunOptions
     from rtmr.train.loop import train_run
     from rtmr.train.presets import preset
@@ -104,7 +106,7 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     # The uninterrupted run to compare with, trained first: its compiled programs go into the
     # persistent compilation cache that the workers share, so they do not compile them again.
     reference = tmp_path / "reference"
-    train_run(preset("smoke", env=ENVS["warehouse"], method="full", seed=1),  # what reproduce trains
+    train_run(preset("smoke", env="Warehouse-v2", method="full", seed=1),  # what reproduce trains
               RunOptions(out=reference, final_eval=False, progress=False, tensorboard=False))
     evaluate_run(reference, episodes=16, delay="20", batch=512, deterministic=True, progress=False)
 
@@ -160,10 +162,11 @@ def test_ray_reproduction_survives_a_sigkilled_worker_and_a_second_run_trains_no
     # ... and a run that fails inside its task (the config is fixed-10's, the checkpoint freeze's,
     # so resuming it is refused): the others are unaffected, the summary names it with its log,
     # and the command exits 1.
-    from rtmr.eval.runs import RunSpec, spec_config
+    from rtmr.sweep.specs import BOTH, RunSpec, Sweep
     from rtmr.train.config import config_hash, to_json
+    from rtmr.train.presets import preset
 
-    config = spec_config(RunSpec("warehouse", "fixed-10", 0), "smoke")
+    config = Sweep(preset("smoke"), BOTH).config(RunSpec("warehouse", "fixed-10", 0))
     body = json.loads((broken / "config.json").read_text())
     (broken / "config.json").write_text(json.dumps({**body, "config_hash": config_hash(config),
                                                     "config": to_json(config)}))
@@ -182,7 +185,7 @@ def test_a_block_of_seeds_is_split_into_the_run_folders_of_single_seeds(tmp_path
     import jax
     import numpy as np
 
-    from rtmr.eval.cluster import split_block
+    from rtmr.sweep.cluster import split_block
     from rtmr.eval.runs import evaluate_run
     from rtmr.train.config import RunOptions, config_hash
     from rtmr.train.policy import load_config, load_policy
@@ -258,11 +261,11 @@ def test_an_address_where_nothing_answers_is_refused_at_once(tmp_path, capsys):
 
 
 def test_a_held_lock_keeps_a_second_task_out_until_its_holder_is_killed(tmp_path):
-    from rtmr.eval.cluster import locked
+    from rtmr.sweep.cluster import locked
 
     lock = tmp_path / "seed0.lock"
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time\nfrom pathlib import Path\nfrom rtmr.eval.cluster import locked\n"
+        [sys.executable, "-c", "import sys, time\nfrom pathlib import Path\nfrom rtmr.sweep.cluster import locked\n"
          "with locked([Path(sys.argv[1])]) as busy:\n    assert busy is None\n    print('held', flush=True)\n"
          "    time.sleep(600)", str(lock)], stdout=subprocess.PIPE, text=True)
     try:
@@ -280,7 +283,7 @@ def test_a_held_lock_keeps_a_second_task_out_until_its_holder_is_killed(tmp_path
 
 
 def test_importing_rtmr_and_its_commands_does_not_import_ray():
-    code = ("import sys, rtmr.cli, rtmr.eval.commands, rtmr.eval.reproduce, rtmr.eval.cluster\n"
+    code = ("import sys, rtmr.cli, rtmr.results.commands, rtmr.sweep.reproduce, rtmr.sweep.cluster\n"
             "assert 'ray' not in sys.modules, 'ray was imported'")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr

@@ -1,6 +1,6 @@
 """What a log file learns of a run's progress: share done, steps per second, time left."""
 
-from rtmr.train.progress import Progress, _duration
+from rtmr.train.progress import Progress, duration
 
 
 def test_position_reports_the_share_done_the_smoothed_rate_and_the_time_left():
@@ -19,5 +19,5 @@ def test_before_any_timed_iteration_the_rate_is_since_the_start_and_an_unknown_e
 
 
 def test_durations_read_as_a_person_would_write_them():
-    assert [_duration(s) for s in (12.4, 60, 7 * 60 + 59, 3600 + 5 * 60, 26 * 3600)] == \
+    assert [duration(s) for s in (12.4, 60, 7 * 60 + 59, 3600 + 5 * 60, 26 * 3600)] == \
         ["12 s", "1 min", "7 min", "1 h 05 min", "26 h 00 min"]

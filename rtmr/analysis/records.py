@@ -53,6 +53,7 @@ import numpy as np
 
 from rtmr.core.interface import STAY
 from rtmr.core.validation import ConfigError
+from rtmr.core.vector import in_chunks
 from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.observation import GOAL
 
@@ -63,7 +64,7 @@ _INTEGER_FIELDS = ("episode", "t", "control", "request", "policy_request", "wait
 
 
 @dataclasses.dataclass(frozen=True)
-class Records:
+class Behaviour:
     """The behaviour of one run at one δ and mode.
 
     Attributes:
@@ -167,7 +168,7 @@ def make_trace(env: Any, loaded: Any, deterministic: bool):
 
 
 def collect(env: Any, params: Any, loaded: Any, episodes: int, deterministic: bool, batch: int = 256,
-            meta: dict[str, Any] | None = None) -> Records:
+            meta: dict[str, Any] | None = None) -> Behaviour:
     """Run ``episodes`` evaluation episodes of ``loaded`` (``rtmr.train.policy.load_policy``)
     through the evaluation rollout and record every step.
 
@@ -177,7 +178,7 @@ def collect(env: Any, params: Any, loaded: Any, episodes: int, deterministic: bo
         episodes: E, the evaluation episodes 0 .. E-1 (the same start states as ``rtmr evaluate``).
         deterministic: take the mode instead of sampling.
         batch: episodes run together (static; the last chunk is padded).
-        meta: extra fields for ``Records.meta``.
+        meta: extra fields for ``Behaviour.meta``.
     """
     from rtmr.eval.evaluate import horizon, make_rollout
     from rtmr.train.policy import make_act
@@ -187,21 +188,21 @@ def collect(env: Any, params: Any, loaded: Any, episodes: int, deterministic: bo
     act = make_act(loaded, deterministic=deterministic)
     rollout = make_rollout(env, act, horizon(params), trace=make_trace(env, loaded, deterministic))
     batch = min(batch, episodes)
-    steps, finals = [], []
-    for start in range(0, episodes, batch):
+    def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
+        """One chunk's final outcomes [keep] and, under ``step/``, its rows of steps taken."""
         out = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))
-        keep = min(batch, episodes - start)
         trace = {k: np.asarray(v)[:, :keep] for k, v in out.pop("steps").items()}  # [T, keep]
-        finals.append({k: np.asarray(v)[:keep] for k, v in out.items()})
         ids = np.broadcast_to(np.arange(start, start + keep), trace["active"].shape)
         # episode-major order: transpose to [keep, T] before selecting the steps taken
         active = trace.pop("active").T
         rows = {"episode": ids.T[active], **{k: v.T[active] for k, v in trace.items()}}
-        steps.append(rows)
-    per_episode = {k: np.concatenate([f[k] for f in finals]) for k in finals[0]}
+        return {**{k: np.asarray(v)[:keep] for k, v in out.items()}, **{f"step/{k}": v for k, v in rows.items()}}
+
+    joined = in_chunks(episodes, batch, chunk)
+    per_episode = {k: v for k, v in joined.items() if not k.startswith("step/")}
     if not per_episode["done"].all():
         raise RuntimeError("an analysed episode did not end within the horizon")
-    step_rows = {k: np.concatenate([s[k] for s in steps]) for k in steps[0]}
+    step_rows = {k[len("step/"):]: v for k, v in joined.items() if k.startswith("step/")}
     return derive(step_rows, per_episode, dict(meta or {}, episodes=episodes, deterministic=deterministic))
 
 
@@ -226,7 +227,7 @@ def plan_sources(request: np.ndarray, deliver: np.ndarray) -> np.ndarray:
     return np.where(before >= 0, last_request[np.maximum(before, 0)], -1)
 
 
-def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], meta: dict[str, Any]) -> Records:
+def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], meta: dict[str, Any]) -> Behaviour:
     """Add the fields that need an episode's history (``goal_moved``) and the outcomes."""
     steps = {k: np.asarray(v) for k, v in steps.items()}
     episode = steps["episode"]
@@ -252,10 +253,10 @@ def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], met
     }
     episodes["plans_in_flight"] = (episodes["plans_requested"] - episodes["plans_delivered"]
                                    - episodes["plans_discarded"])
-    return Records(meta=meta, steps=steps, episodes=episodes)
+    return Behaviour(meta=meta, steps=steps, episodes=episodes)
 
 
-def check_counters(records: Records) -> dict[str, bool]:
+def check_counters(records: Behaviour) -> dict[str, bool]:
     """Whether the step rows add up to the wrapper's own per-episode counters (and lengths)."""
     steps, ep = records.steps, records.episodes
     n = len(ep["episode"])
@@ -340,7 +341,7 @@ SUMMARY_COLUMNS = (
 )
 
 
-def request_intervals(records: Records) -> np.ndarray:
+def request_intervals(records: Behaviour) -> np.ndarray:
     """Steps between consecutive requests within an episode, [M] int."""
     s = records.steps
     idx = np.flatnonzero(s["request"])
@@ -350,14 +351,14 @@ def request_intervals(records: Records) -> np.ndarray:
     return (s["t"][idx[1:]] - s["t"][idx[:-1]])[same].astype(np.int64)
 
 
-def last_steps(records: Records, outcome: str = "timeout", n: int = 50) -> np.ndarray:
+def last_steps(records: Behaviour, outcome: str = "timeout", n: int = 50) -> np.ndarray:
     """[N] bool: the step rows among the last ``n`` of episodes that ended with ``outcome``."""
     s = records.steps
     length = records.episodes["length"][s["episode"]]
     return (s["outcome"] == outcome) & (s["t"] >= length - n)
 
 
-def first_request_steps(records: Records) -> np.ndarray:
+def first_request_steps(records: Behaviour) -> np.ndarray:
     """[E] float: t of each episode's first request, NaN for an episode without one."""
     s = records.steps
     req = s["request"].astype(bool)
@@ -367,13 +368,13 @@ def first_request_steps(records: Records) -> np.ndarray:
     return out
 
 
-def _last_wait(records: Records) -> np.ndarray:
+def _last_wait(records: Behaviour) -> np.ndarray:
     """[E] w_t on each episode's last step (> 0: it ended while a plan was in progress; for
     Freeze, while standing still by the method's rule)."""
     return records.steps["wait"][np.cumsum(records.episodes["length"]) - 1]  # rows: episodes in order
 
 
-def summarise(records: Records) -> dict[str, Any]:
+def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
     """The summary of one run's records: means per episode, shares over requests, outcome rates.
 
     Means "at request" (plan age, goal moved, plan blocked) are over the requests made with a

@@ -1,7 +1,7 @@
 """``rtmr analyze``: when, why and how often trained agents plan (records, figures, a summary).
 
 For each run folder: its newest checkpoint, its method applied, run through the evaluation rollout
-(``rtmr.eval.behaviour``) at δ (default: the run's final-evaluation δ) in the run's evaluation
+(``rtmr.analysis.records``) at δ (default: the run's final-evaluation δ) in the run's evaluation
 mode (default: ``eval.deterministic`` of its config; the quick preset samples). Writes into
 ``--out`` (default ``RUN_DIR/analysis`` for one run, ``./analysis`` for several):
 
@@ -99,10 +99,11 @@ def analyze_runs(
     timelines: int = 3,
 ) -> dict[str, Any]:
     """The whole analysis; returns {"out", "summaries", "markdown", "records", "files"}."""
-    from rtmr.eval import behaviour
-    from rtmr.eval.runs import machine, parse_delay
+    from rtmr.analysis import records as behaviour
+    from rtmr.eval.runs import parse_delay
+    from rtmr.provenance import machine
     from rtmr.train.policy import load_config, load_policy, make_env
-    from rtmr.eval import behaviour_figures as figures
+    from rtmr.analysis import figures
 
     if not run_dirs:
         raise ConfigError("run_dirs is empty: give at least one run folder")
@@ -142,7 +143,7 @@ def analyze_runs(
         all_records.append(records)
         walls.append(env.env.walls)
 
-    summaries = [behaviour.summarise(r) for r in all_records]
+    summaries = [behaviour.summarise_behaviour(r) for r in all_records]
     markdown = behaviour.markdown_table(summaries)
     (out / "summary.md").write_text(markdown)
     (out / "summary.json").write_text(json.dumps(_nan_to_none(summaries), indent=1, allow_nan=False) + "\n")

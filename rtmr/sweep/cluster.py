@@ -25,10 +25,8 @@ import fcntl
 import json
 import os
 import shutil
-import signal
 import socket
 import sys
-import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -37,11 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from rtmr.core.validation import ConfigError, check_int, check_number, require
-from rtmr.eval.runs import TRAINED, RunSpec, Variant
+from rtmr.sweep.specs import TRAINED, RunSpec, Sweep
 
-#: A test-only hook: ``OUT``-relative run folder (e.g. ``warehouse/full/seed1``) whose task SIGKILLs
-#: its own worker process once, right after the run's first checkpoint appears.
-KILL_HOOK = "RTMR_RAY_TEST_SIGKILL_RUN"
 EXTRA = 'pip install -e ".[ray]"'
 
 
@@ -220,28 +215,6 @@ def locked(locks: list[Path]) -> Iterator[dict[str, Any] | None]:
             f.close()  # closing releases the lock
 
 
-def _kill_after_first_checkpoint(folder: Path, out: Path) -> None:
-    """The test hook (``KILL_HOOK``): a real SIGKILL of this worker, once, after the first checkpoint."""
-    if os.environ.get(KILL_HOOK) != str(folder.relative_to(out)):
-        return
-    marker = side_file(folder, ".sigkilled")
-    try:
-        fd = os.open(marker, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-    except FileExistsError:
-        return  # killed once already: this is the retry
-
-    def watch() -> None:
-        from rtmr.train.checkpoint import list_checkpoints
-
-        while not (found := list_checkpoints(folder / "checkpoints")):
-            time.sleep(0.002)
-        os.write(fd, (json.dumps({"pid": os.getpid(), "env_steps": found[-1].env_steps}) + "\n").encode())
-        os.fsync(fd)
-        os.kill(os.getpid(), signal.SIGKILL)
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
 def split_block(block: Block, out: Path) -> None:
     """One run folder per seed from a trained block: its config (``num_seeds = 1``, the hash of the
     single-seed run), its slice of the final checkpoint, its records. Seeds already trained are
@@ -285,14 +258,14 @@ def split_block(block: Block, out: Path) -> None:
         tmp.rename(dest)
 
 
-def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, eval_batch: int,
-              deterministic: bool, variant: Variant = Variant()) -> dict[str, Any]:
+def run_block(out: str, block: Block, sweep: Sweep, delay: str, episodes: int, eval_batch: int,
+              deterministic: bool) -> dict[str, Any]:
     """The Ray task: train (resuming), split and evaluate one block; its output goes to its log.
 
     Returns:
         {"status": "done" | "busy", "trained": bool, "seconds", "log", "owner" (for busy)}
     """
-    from rtmr.eval.runs import train_spec
+    from rtmr.sweep.specs import train_spec
     from rtmr.eval.runs import evaluate_run, evaluation_path
     from rtmr.jax_cache import use_compilation_cache
     from rtmr.xla_flags import multi_seed_flags
@@ -317,9 +290,7 @@ def run_block(out: str, block: Block, preset: str, delay: str, episodes: int, ev
                 trained = False
                 if not all((s.folder(root) / TRAINED).exists() for s in block.specs):
                     if not (folder / TRAINED).exists():
-                        _kill_after_first_checkpoint(folder, root)
-                        train_spec(block.specs[0], folder, preset, progress=False, num_seeds=len(block.seeds),
-                                   variant=variant)
+                        train_spec(sweep, block.specs[0], folder, progress=False, num_seeds=len(block.seeds))
                         trained = True
                     if len(block.seeds) > 1:
                         split_block(block, root)
@@ -409,10 +380,9 @@ def _poll(run: RunState, out: Path, started: float) -> None:
 
 
 def _hms(seconds: float | None) -> str:
-    if seconds is None:
-        return "-"
-    seconds = int(seconds)
-    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+    from rtmr.train.progress import duration
+
+    return "-" if seconds is None else duration(seconds)
 
 
 def table(runs: list[RunState], elapsed: float):
@@ -439,8 +409,8 @@ def table(runs: list[RunState], elapsed: float):
 
 
 def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: set[RunSpec], steps: dict,
-               preset: str, delay: str, episodes: int, eval_batch: int, deterministic: bool,
-               progress: bool, variant: Variant = Variant()) -> list[RunState]:
+               sweep: Sweep, delay: str, episodes: int, eval_batch: int, deterministic: bool,
+               progress: bool) -> list[RunState]:
     """Train and evaluate ``pending`` as Ray tasks; returns the tasks' final states (failed ones
     carry their log path in ``message``). The caller writes the tables."""
     from rich.console import Console
@@ -471,7 +441,7 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
         task = ray.remote(**placement)(run_block)
         runs = [RunState(b, steps.get(b.specs[0], 0)) for b in blocks]  # per seed; 0: evaluation only
         started = time.time()  # before any task can take its lock (``_poll`` compares)
-        refs = {task.remote(str(out), r.block, preset, delay, episodes, eval_batch, deterministic, variant): r for r in runs}
+        refs = {task.remote(str(out), r.block, sweep, delay, episodes, eval_batch, deterministic): r for r in runs}
         console = Console()
         live = Live(table(runs, 0.0), console=console, refresh_per_second=1, transient=False) \
             if progress and console.is_terminal else None
@@ -509,13 +479,13 @@ def run_on_ray(options: RayOptions, out: Path, pending: list[RunSpec], trained: 
                             + (f" (attempt {len(run.pids)}: its last worker died)" if before else ""))
                 if live:
                     live.update(table(runs, time.time() - started))
-        summarise(runs, out)
+        print_summary(runs, out)
         return runs
     finally:
         ray.shutdown()
 
 
-def summarise(runs: list[RunState], out: Path) -> None:
+def print_summary(runs: list[RunState], out: Path) -> None:
     failed = [r for r in runs if r.state == "failed"]
     busy = [r for r in runs if r.state == "skipped"]
     done = [r for r in runs if r.state == "done"]

@@ -1,4 +1,4 @@
-"""Figures of when, why and how often an agent plans (``rtmr analyze``), from ``rtmr.eval.behaviour``
+"""Figures of when, why and how often an agent plans (``rtmr analyze``), from ``rtmr.analysis.records``
 records. matplotlib is imported inside the functions (``rtmr.viz.plots._pyplot``).
 
 Every figure is titled with what it shows: env, method, preset, δ, mode and episodes. With several
@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from rtmr.envs.gridworld.geometry import CELL
-from rtmr.eval.behaviour import OUTCOMES, Records, last_steps, request_intervals
+from rtmr.analysis.records import OUTCOMES, Behaviour, last_steps, request_intervals
 from rtmr.viz.plots import _pyplot, head_and_fit
 
 OUTCOME_COLOURS = {"success": "tab:green", "collision": "tab:red", "timeout": "tab:orange"}
@@ -35,7 +35,7 @@ def run_label(meta: dict[str, Any]) -> str:
     return f"{meta.get('method')} ({mode_name(meta)})" + (f" · {tag}" if tag else "")
 
 
-def title(records: Sequence[Records], what: str) -> str:
+def title(records: Sequence[Behaviour], what: str) -> str:
     """``what`` and the setting: env · method(s) · preset · δ · mode · episodes (``head_and_fit``
     wraps it to the figure's width)."""
     metas = [r.meta for r in records]
@@ -57,7 +57,7 @@ def _binned(x: np.ndarray, y: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray
     return centres[keep], total[keep] / np.maximum(count[keep], 1), count[keep]
 
 
-def plot_request_probability(records: Sequence[Records], path: str) -> None:
+def plot_request_probability(records: Sequence[Behaviour], path: str) -> None:
     """P(a^p = 1 | s) against plan age, against how far the goal moved since the plan's state,
     against the fraction of the plan's remaining path now under obstacles, and against the nearest
     obstacle's distance. Solid: the policy's own probability; dashed: the executed request rate
@@ -102,7 +102,7 @@ def plot_request_probability(records: Sequence[Records], path: str) -> None:
     plt.close(fig)
 
 
-def plot_request_timing(records: Sequence[Records], path: str) -> None:
+def plot_request_timing(records: Sequence[Behaviour], path: str) -> None:
     """Histograms, per episode: steps between consecutive requests, and plan age at request."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -129,7 +129,7 @@ def plot_request_timing(records: Sequence[Records], path: str) -> None:
     plt.close(fig)
 
 
-def pick_episodes(records: Records, n: int = 3) -> list[int]:
+def pick_episodes(records: Behaviour, n: int = 3) -> list[int]:
     """Up to ``n`` episodes, one of each outcome first (success, collision, time-out), then more."""
     ep = records.episodes
     chosen = []
@@ -145,7 +145,7 @@ def pick_episodes(records: Records, n: int = 3) -> list[int]:
     return chosen
 
 
-def plot_timelines(records: Records, path: str, n: int = 3) -> None:
+def plot_timelines(records: Behaviour, path: str, n: int = 3) -> None:
     """A few episodes side by side, t on the x axis; rows: requests (ticks; red: discarding) with
     P(request), w, plan age, nearest obstacle distance; the outcome marked at the last step."""
     plt = _pyplot()
@@ -184,7 +184,7 @@ def plot_timelines(records: Records, path: str, n: int = 3) -> None:
     plt.close(fig)
 
 
-def plot_timeout_map(records: Sequence[Records], walls: Sequence[np.ndarray], path: str, last: int = 50) -> None:
+def plot_timeout_map(records: Sequence[Behaviour], walls: Sequence[np.ndarray], path: str, last: int = 50) -> None:
     """Where time-out episodes spend their last ``last`` steps, over the map: a 2D histogram of the
     agent's position per run (log colour; a stalled agent is a hot spot), walls in grey.
 

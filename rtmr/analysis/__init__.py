@@ -1,0 +1,1 @@
+"""Behaviour analysis: when, why and how often trained agents plan (``rtmr analyze``)."""
