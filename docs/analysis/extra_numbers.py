@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rtmr.eval.behaviour import read_table
+from rtmr.analysis.records import read_table
 
 CONTROLS = ("Up", "Down", "Right", "Left", "Stay")
 

@@ -23,7 +23,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from rtmr.eval.paper import PAPER_TABLES
+from rtmr.results.paper import PAPER_TABLES
 from rtmr.train.methods import scheduled_request
 
 DELAY = 20

@@ -1,17 +1,13 @@
 """The whole reward grid on one page (README.md, "The grid"): every cell, every method, the means
-over seeds 0-2 and each cell's paired difference from the first cell given.
+over seeds 0-2 and each cell's paired difference from today's reward before the refund (the cell
+r^p = 0.01, refund 0: Warehouse-v1).
 
-    python docs/results/rewards/grid.py \\
-        "0.01 0.0=docs/results/medium/v1-seeds0-4/warehouse/runs.csv" \\
-        "0.01 1.0=docs/results/rewards/rp0.01-refund1.0/runs.csv+docs/results/medium/v2/runs.csv" \\
-        "0.05 1.0=docs/results/rewards/rp0.05-refund1.0/runs.csv" ...
+    python docs/results/rewards/grid.py [RUNS_CSV]      # default docs/results/runs.csv; prints Markdown
 
-Each argument is ``"R^P REFUND=CSV[+CSV...]"``: a cell's r^p and collision refund, then the
-``runs.csv`` tables (as ``rtmr reproduce`` writes them) that hold its runs. Only the grid's methods
-and seeds are read from them, joined as ``rtmr compare --include`` joins them (a seed that two
-tables give different numbers for is refused). The first cell is the one every other is compared
-with, paired by seed (95 % Student-t half-width over the seeds both have, as ``rtmr compare``
-computes it). Prints Markdown.
+A cell is a configuration of the results table: refund 1.0 is Warehouse-v2, refund 0 Warehouse-v1,
+and r^p is the ``plan_cost`` among its options (none: 0.01). Means are over the seeds named, with
+their 95 % Student-t half-width; differences are paired by seed with the first cell, over the seeds
+both have, as ``rtmr compare`` computes them.
 """
 
 from __future__ import annotations
@@ -20,30 +16,33 @@ import sys
 from pathlib import Path
 
 from rtmr.core.validation import ConfigError
-from rtmr.eval.compare import METRICS, decimals, merged, pair
 from rtmr.eval.stats import mean_ci
+from rtmr.results.report import COMPARED, crossed_machines, decimals, markdown, pair
+from rtmr.results.select import Selection, load
 
 METHODS = ("full", "fixed-clock-20", "freeze")
 SEEDS = (0, 1, 2)
 DIFFERENCES = ("success_rate", "plans_per_episode")
-SCALE = {key: scale for key, _, scale in METRICS}
+SCALE = {key: scale for key, _, scale in COMPARED}
+#: (r^p, refund) -> (environment, options) of the results table; the first is the base.
+CELLS = {
+    ("0.01", "0.0"): ("Warehouse-v1", "{}"),
+    ("0.01", "1.0"): ("Warehouse-v2", "{}"),
+    ("0.05", "1.0"): ("Warehouse-v2", '{"plan_cost": 0.05}'),
+    ("0.1", "1.0"): ("Warehouse-v2", '{"plan_cost": 0.1}'),
+    ("0.05", "0.0"): ("Warehouse-v1", '{"plan_cost": 0.05}'),
+    ("0.1", "0.0"): ("Warehouse-v1", '{"plan_cost": 0.1}'),
+}
 
 
-def read_cell(spec: str) -> tuple[str, dict[str, dict[int, dict]]]:
-    """``"R^P REFUND=a.csv+b.csv"`` → (label, {method: {seed: summary}}), the tables joined as
-    ``rtmr compare --include`` joins them."""
-    label, sep, paths = spec.partition("=")
-    if not sep or len(label.split()) != 2:
-        sys.exit(f"{spec!r}: expected \"R^P REFUND=CSV[+CSV...]\", e.g. \"0.05 1.0=runs.csv\"")
-    sources = [Path(p) for p in paths.split("+")]
-    for source in sources:
-        if not source.is_file():
-            sys.exit(f"{source}: no such table (cell {label})")
-    try:
-        runs = {m: merged(sources, "warehouse", m, "20", 2048, True) for m in METHODS}
-    except ConfigError as e:
-        sys.exit(f"cell {label}: {e}")
-    return label, {m: {s: v for s, v in seeds.items() if s in SEEDS} for m, seeds in runs.items()}
+def read_cells(path: str) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:
+    """{cell: {method: {seed: row}}} of the grid's methods and seeds at the medium preset."""
+    df = load([path])
+    out = {}
+    for cell, (env, options) in CELLS.items():
+        rows = Selection.parse(env, options, "medium", ",".join(METHODS), ("0-2",), "20", 2048).apply(df)
+        out[cell] = {m: {int(r["seed"]): r for r in rows[rows["method"] == m].to_dict("records")} for m in METHODS}
+    return out
 
 
 def mean_cell(metric: str, values: list[float]) -> str:
@@ -63,29 +62,34 @@ def difference_cell(base: dict[int, dict], runs: dict[int, dict], metric: str) -
     return f"**{text}**" if p.beyond_noise else text
 
 
-def main(specs: list[str]) -> None:
-    cells = [read_cell(s) for s in specs]
-    base_label, base = cells[0]
-    print("| r^p | refund | method | seeds | success % | collision % | time-out % | plans / episode |"
-          f" success − ({base_label}) | plans − ({base_label}) |")
-    print("|---:|---:|---|---|---|---|---|---|---|---|")
-    for label, runs in cells:
-        rp, refund = label.split()
+def grid(path: str) -> str:
+    cells = read_cells(path)
+    base_cell = next(iter(CELLS))
+    base_label = " ".join(base_cell)
+    header = ["r^p", "refund", "method", "seeds", *(title for _, title, _ in COMPARED),
+              f"success − ({base_label})", f"plans − ({base_label})", "machines differ (seeds)"]
+    lines = []
+    for cell, runs in cells.items():
         for method in METHODS:
             seeds = sorted(runs[method])
             if not seeds:
-                print(f"| {rp} | {refund} | {method} | not run | | | | | | |")
+                lines.append([*cell, method, "not run", *[""] * 7])
                 continue
-            cols = [mean_cell(m, [runs[method][s][m] for s in seeds]) for m, _, _ in METRICS]
-            diffs = [difference_cell(base[method], runs[method], m) if label != base_label else ""
+            cols = [mean_cell(m, [runs[method][s][m] for s in seeds]) for m, _, _ in COMPARED]
+            diffs = [difference_cell(cells[base_cell][method], runs[method], m) if cell != base_cell else ""
                      for m in DIFFERENCES]
-            print(f"| {rp} | {refund} | {method} | {','.join(map(str, seeds))} | " + " | ".join(cols + diffs) + " |")
-    print(f"\nMeans ± 95 % Student-t half-width over the seeds named; differences paired by seed with the"
-          f" cell ({base_label}) over the seeds both have, **bold** where the interval leaves out 0."
-          " Deterministic policy, 2048 evaluation episodes per seed, δ = 20.")
+            crossed = crossed_machines(cells[base_cell][method], runs[method]) if cell != base_cell else []
+            lines.append([*cell, method, ",".join(map(str, seeds)), *cols, *diffs, ",".join(map(str, crossed))])
+    footer = (f"Means ± 95 % Student-t half-width over the seeds named; differences paired by seed with the"
+              f" cell ({base_label}) over the seeds both have, **bold** where the interval leaves out 0; the last"
+              " column names the pairs whose two runs were measured on different machines (the machine is then"
+              " confounded with the cell)."
+              " Deterministic policy, 2048 evaluation episodes per seed, δ = 20. Rows: `" + path + "`.")
+    return markdown(header, lines, [True, True] + [False] * 9, footer=footer)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    main(sys.argv[1:])
+    try:
+        print(grid(sys.argv[1] if len(sys.argv) > 1 else str(Path("docs/results/runs.csv"))), end="")
+    except ConfigError as err:
+        sys.exit(f"grid.py: {err}")

@@ -1,0 +1,174 @@
+"""Every published table and comparison of docs/results/, as the command that makes it from the
+one results table, docs/results/runs.csv.
+
+    python docs/results/pages.py            # writes every page (and its figure) anew
+    python docs/results/pages.py --check    # writes them to a temporary folder and fails if any differs
+
+Each entry is a page and the ``rtmr table`` or ``rtmr compare`` command line that writes it,
+exactly as anyone can run it from the repository root (``SCRIPTS``: a study's own script, run as
+``python SCRIPT docs/results/runs.csv > PAGE``). ``tests/test_docs_pages.py`` runs the check,
+so a published page cannot drift from its rows. Pages whose inputs were never published (the
+per-episode outcomes behind a ``--by episode`` page, the two line seeds of ``medium/channel_ab.md``)
+are listed in ``UNBACKED`` with the reason and left as they were written.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import shlex
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RUNS = "docs/results/runs.csv"
+V0, V1, V2 = "--env Warehouse-v0 --options '{}'", "--env Warehouse-v1 --options '{}'", "--env Warehouse-v2 --options '{}'"
+E2 = "--env Evade-v2 --options '{}'"
+MEDIUM = "--preset medium"
+FLOOR = '"robot_routes": "floor"'
+WORLDS = {
+    "w1": "{" + FLOOR + "}",
+    "w2": "{" + FLOOR + ', "view_size": 16}',
+    "w3": "{" + FLOOR + ', "start_distance": 96}',
+    "w4": '{"obstacle_clearance": 8, ' + FLOOR + "}",
+    "w5": '{"obstacle_clearance": 8, ' + FLOOR + ', "view_size": 16}',
+    "w6": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96}',
+    "w7": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 16}',
+}
+NOT_80 = "--methods freeze,avoid,fixed-clock-10,fixed-clock-20,fixed-clock-40,full"
+
+
+def _table(out: str, filters: str) -> tuple[str, str]:
+    return f"{out}/table.md", f"rtmr table {RUNS} --out {out} {filters}"
+
+
+def _compare(out: str, filters: str) -> tuple[str, str]:
+    return out, f"rtmr compare {RUNS} --out {out} --no-echo {filters}"
+
+
+PAGES = [
+    _table("docs/results/quick/warehouse", "--env Warehouse-v0 --options '{}' --preset quick --stochastic --episodes 512"),
+    _table("docs/results/quick/evade", "--env Evade-v0 --options '{}' --preset quick --stochastic --episodes 512"),
+    _table("docs/results/medium/warehouse", f"{V0} {MEDIUM} --seeds 0 --methods freeze,avoid,fixed-clock-20,full"),
+    _table("docs/results/medium/evade", f"--env Evade-v0 --options '{{}}' {MEDIUM}"),
+    _table("docs/results/medium/v1", f"{V1} {MEDIUM} --seeds 0-2 freeze=0 --methods freeze,fixed-clock-20,full"),
+    _table("docs/results/medium/v1-seeds0-4/warehouse", f"{V1} {MEDIUM} {NOT_80}"),
+    _table("docs/results/medium/channel-ab/line/warehouse", f"{V0} {MEDIUM}"),
+    _table("docs/results/medium/v2-joined/warehouse", f"{V2} {MEDIUM}"),
+    _table("docs/results/medium/v2-joined/evade", f"{E2} {MEDIUM}"),
+    _table("docs/results/paper-1seed", f"{V1} --preset paper"),
+    _table("docs/results/rewards/rp0.01-refund1.0", f"{V2} {MEDIUM} --methods freeze,fixed-clock-20,full --seeds 0-2 full=0-1"),
+    _table("docs/results/rewards/rp0.05-refund1.0", f"--env Warehouse-v2 --options '{{\"plan_cost\": 0.05}}' {MEDIUM}"),
+    _table("docs/results/rewards/rp0.1-refund1.0", f"--env Warehouse-v2 --options '{{\"plan_cost\": 0.1}}' {MEDIUM}"),
+    _table("docs/results/rewards/rp0.05-refund0.0", f"--env Warehouse-v1 --options '{{\"plan_cost\": 0.05}}' {MEDIUM}"),
+    _table("docs/results/rewards/rp0.1-refund0.0", f"--env Warehouse-v1 --options '{{\"plan_cost\": 0.1}}' {MEDIUM}"),
+    *(_table(f"docs/results/worlds/{w}", f"--env Warehouse-v1 --options '{o}' {MEDIUM}") for w, o in WORLDS.items()),
+    _table("docs/results/worlds/e1/evade", f"--env Evade-v2 --options '{{\"obstacle_clearance\": 12}}' {MEDIUM}"),
+    _table("docs/results/worlds/e2/evade",
+           f"--env Evade-v2 --options '{{\"obstacle_clearance\": 12, \"view_size\": 16}}' {MEDIUM}"),
+    # Paired comparisons.
+    _compare("docs/results/quick/warehouse_against_full.md",
+             "--env Warehouse-v0 --options '{}' --preset quick --stochastic --episodes 512 --against full"),
+    _compare("docs/results/quick/evade_against_full.md",
+             "--env Evade-v0 --options '{}' --preset quick --stochastic --episodes 512 --against full"),
+    _compare("docs/results/medium/channel-ab/line_to_ahead.md",
+             f"{V0} {MEDIUM} --methods freeze,avoid,fixed-clock-10,fixed-clock-20,fixed-clock-40,fixed-clock-80 "
+             "--vs env=Warehouse-v1"),
+    _compare("docs/results/medium/channel-ab/ahead_against_fixed-clock-80.md",
+             f"{V1} {MEDIUM} --methods fixed-clock-10,fixed-clock-20,fixed-clock-40,fixed-clock-80,full "
+             "--against fixed-clock-80"),
+    *(_compare(f"docs/results/medium/v1-seeds0-4/against_{m}.md", f"{V1} {MEDIUM} {NOT_80} --against {m}")
+      for m in ("avoid", "fixed-clock-10", "fixed-clock-20", "fixed-clock-40", "freeze")),
+    _compare("docs/results/medium/v1_against_avoid.md",
+             f"{V1} {MEDIUM} --seeds 0-2 --methods avoid,freeze,fixed-clock-20,full --against avoid"),
+    _compare("docs/results/medium/v1_against_freeze.md",
+             f"{V1} {MEDIUM} --seeds 0-2 --methods freeze,fixed-clock-20,full --against freeze"),
+    _compare("docs/results/medium/v1_against_fixed20.md",
+             f"{V1} {MEDIUM} --seeds 0-2 freeze=0 --methods freeze,fixed-clock-20,full --against fixed-clock-20"),
+    _compare("docs/results/medium/v2-joined/against_fixed-clock-10.md", f"{V2} {MEDIUM} --against fixed-clock-10"),
+    _compare("docs/results/medium/v2-joined/against_full.md", f"{V2} {MEDIUM} --against full"),
+    _compare("docs/results/medium/v2-joined/evade_against_full.md", f"{E2} {MEDIUM} --against full"),
+    _compare("docs/results/medium/v2-joined/v1_to_v2.md",
+             f"{V1} {MEDIUM} --methods freeze,avoid,fixed-clock-20,full --vs env=Warehouse-v2"),
+    _compare("docs/results/rewards/rule1_fixed20_refund.md",
+             f"{V1} {MEDIUM} --seeds 0-2 --methods fixed-clock-20 --vs env=Warehouse-v2"),
+    _compare("docs/results/rewards/rp0.01_refund_freeze_full.md",
+             f"{V1} {MEDIUM} --seeds 0-2 full=0-1 --methods freeze,full --vs env=Warehouse-v2"),
+    *(_compare(f"docs/results/rewards/rule2_freeze_by_rp{rp}.md",
+               f"{V2} {MEDIUM} --seeds 0-2 --methods freeze --vs 'options={{\"plan_cost\": {rp}}}'")
+      for rp in ("0.05", "0.1")),
+    *(_compare(f"docs/results/rewards/rp{rp}-refund{refund}/against_fixed-clock-20.md",
+               f"--env Warehouse-v{2 if refund == '1.0' else 1} --options '{{\"plan_cost\": {rp}}}' {MEDIUM} "
+               "--against fixed-clock-20")
+      for rp in ("0.05", "0.1") for refund in ("1.0", "0.0")),
+    *(_compare(f"docs/results/rewards/rp{rp}-refund0.0/against_refund1.0.md",
+               f"--env Warehouse-v2 --options '{{\"plan_cost\": {rp}}}' {MEDIUM} --vs env=Warehouse-v1")
+      for rp in ("0.05", "0.1")),
+    _compare("docs/results/worlds/w7/full_against_freeze.md",
+             f"--env Warehouse-v1 --options '{WORLDS['w7']}' {MEDIUM} --methods freeze,full --against freeze"),
+]
+
+#: Pages printed by a study's own script from the same table: page -> (script, its function).
+SCRIPTS = {
+    "docs/results/rewards/grid.md": ("docs/results/rewards/grid.py", "grid"),
+    "docs/results/rewards/rule2.md": ("docs/results/rewards/rule2.py", "rule2"),
+    "docs/results/status.md": ("docs/results/status.py", "status"),
+}
+
+#: Pages that cannot be made from docs/results/runs.csv, and why.
+UNBACKED = {
+    "docs/results/medium/channel_ab.md": "`full` seeds 1-2 of the whole-line side were never published as rows",
+    "docs/results/paper-1seed/full_against_fixed-clock-20_by_episode.md": "per-episode outcomes not published",
+    "docs/results/worlds/w7/seed0_against_avoid_by_episode.md": "per-episode outcomes not published",
+    "docs/results/worlds/w7/seed0_against_fixed-clock-20_by_episode.md": "per-episode outcomes not published",
+}
+
+
+def run(command: str, root: Path) -> None:
+    """Run one page's command with its ``--out`` under ``root`` instead of the repository."""
+    from rtmr.cli import main
+
+    args = shlex.split(command)[1:]
+    i = args.index("--out")
+    args[i + 1] = str(root / args[i + 1])
+    with contextlib.redirect_stdout(io.StringIO()):
+        main(args)
+
+
+def script_text(script: str, function: str) -> str:
+    """What ``python SCRIPT docs/results/runs.csv`` prints."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(Path(script).stem, ROOT / script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, function)(RUNS)
+
+
+def write_all(root: Path, figures: bool = True) -> None:
+    for _, command in PAGES:
+        run(command if figures or " table " not in f" {command} " else command + " --no-figure", root)
+    for page, (script, function) in SCRIPTS.items():
+        (root / page).parent.mkdir(parents=True, exist_ok=True)
+        (root / page).write_text(script_text(script, function))
+
+
+def check() -> list[str]:
+    """The pages whose regenerated text differs from the published one."""
+    with tempfile.TemporaryDirectory() as tmp:
+        write_all(Path(tmp), figures=False)
+        return [page for page in [*(p for p, _ in PAGES), *SCRIPTS]
+                if (Path(tmp) / page).read_text() != (ROOT / page).read_text()]
+
+
+if __name__ == "__main__":
+    import os
+
+    os.chdir(ROOT)
+    if sys.argv[1:] == ["--check"]:
+        differ = check()
+        print("\n".join(f"differs: {p}" for p in differ) or f"all {len(PAGES)} pages are what their commands write")
+        sys.exit(1 if differ else 0)
+    write_all(ROOT)
+    print(f"wrote {len(PAGES) + len(SCRIPTS)} pages under docs/results/")
