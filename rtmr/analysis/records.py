@@ -433,8 +433,10 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
 
 def markdown_table(summaries: list[dict[str, Any]]) -> str:
     """One row per analysed run."""
+    from rtmr.results.report import markdown
+
     head = ["method", "mode", *[title for _, title, _ in SUMMARY_COLUMNS], "run"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for s in summaries:
         mode = "deterministic" if s["deterministic"] else "sampled"
         cells = [str(s["method"]), mode]
@@ -442,5 +444,5 @@ def markdown_table(summaries: list[dict[str, Any]]) -> str:
             v = s[key]
             cells.append("–" if v is None or (isinstance(v, float) and np.isnan(v)) else fmt.format(v))
         cells.append(f"`{s['run']}`")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        rows.append(cells)
+    return markdown(head, rows)
