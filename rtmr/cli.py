@@ -24,6 +24,7 @@ SUBCOMMANDS = {
     "compare": "rtmr.results.compare:compare",
     "table": "rtmr.results.tabulate:table",
     "analyze": "rtmr.analysis.analyze:analyze",
+    "screen": "rtmr.agents.screen:screen",
 }
 
 

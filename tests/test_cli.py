@@ -9,7 +9,7 @@ def run(*args):
 def test_help_lists_every_subcommand():
     out = run("--help")
     assert out.returncode == 0
-    for name in ("demo", "render", "curves", "train", "evaluate", "reproduce", "compare", "table", "analyze"):
+    for name in ("demo", "render", "curves", "train", "evaluate", "reproduce", "compare", "table", "analyze", "screen"):
         assert name in out.stdout
 
 

@@ -1,0 +1,171 @@
+"""``rtmr screen``: what a world asks of meta-reasoning, measured with scripted stand-ins in
+seconds, before any training (``rtmr.agents.standins``).
+
+Every stand-in runs the same evaluation episodes (the protocol's keys, ``rtmr.eval.evaluate``) at
+one δ. Per stand-in: success, collision (split by whether a plan was being computed when it
+happened: for Freeze that is a collision while standing), time-out, plans per episode, and the
+share of steps with the goal in view. Two rows
+measure the world rather than a method: ``one plan`` (never asks again after the first plan) and
+``no obstacles`` (the base rule with every obstacle removed: the fewest plans an episode needs);
+``safe freeze`` is the danger of waiting that no timing avoids (it asks only when no obstacle is
+within the threat distance, δ × the obstacles' speed + contact).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from rtmr.core.validation import ConfigError, check_int
+
+#: Obstacles of both gridworlds move at most 1 unit per step (robots and blob bursts alike).
+OBSTACLE_SPEED = 1.0
+#: The rows of the screen, in order.
+STANDINS = ("freeze", "avoid", "fixed-clock-10", "fixed-clock-20", "fixed-clock-40", "fixed-clock-80", "timing",
+            "one-plan", "safe-freeze", "no-obstacles")
+LABELS = {"freeze": "Freeze (stand-in)", "avoid": "Avoid (stand-in)", "timing": "learned timing (stand-in)",
+          "one-plan": "one plan only", "safe-freeze": "Freeze, asks only when safe", "no-obstacles": "no obstacles"}
+
+
+def contact(world: Any) -> float:
+    """Centre distance at which an obstacle touches the agent, units."""
+    from rtmr.envs.gridworld.geometry import AGENT_HALF
+
+    return float(AGENT_HALF + world.obstacle_size)
+
+
+def standin(name: str, env: Any, delay: int):
+    """The stand-in policy ``name`` of ``STANDINS`` for the real-time ``env``."""
+    from rtmr.agents import standins
+
+    world = env.env
+    base = standins.timing_policy(env.n_control, dodge=contact(world) + 1.0)
+    if name in ("timing", "no-obstacles"):
+        return base
+    if name == "one-plan":
+        return standins.one_plan(base, env.n_control)
+    if name == "safe-freeze":
+        return standins.safe_freeze(base, env.n_control, threat=delay * OBSTACLE_SPEED + contact(world))
+    return standins.with_method(base, name)
+
+
+def run_standins(names: list[str], env_name: str, options: dict[str, Any], delay: int, episodes: int,
+                 batch: int = 256) -> dict[str, dict[str, float]]:
+    """Each stand-in's metrics over the same ``episodes`` evaluation episodes (fractions and
+    per-episode means). The stand-ins of one world share one compiled rollout (the stand-in is a
+    traced index), so a screen compiles once per world."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    import rtmr
+    from rtmr.agents.standins import goal_in_view
+    from rtmr.core.vector import episode_keys, in_chunks, run_episodes
+    from rtmr.eval.evaluate import EVAL_SEED, horizon
+
+    env, params = rtmr.make(env_name, delay=delay, **options)
+    policies = [standin(n, env, delay) for n in names]
+
+    def one(index, key, state, observation):
+        return jax.lax.switch(index, policies, key, state, observation)
+
+    def trace(keys, states, observations, actions, transition):
+        return {"goal_in_view": jax.vmap(goal_in_view)(observations)}
+
+    steps = horizon(params)
+
+    @jax.jit
+    def rollout(index, ids):
+        act = lambda k, s, o: jax.vmap(one, in_axes=(None, 0, 0, 0))(index, k, s, o)  # noqa: E731
+        return run_episodes(env, act, params, episode_keys(jax.random.key(EVAL_SEED), ids), steps, trace)
+
+    size = min(batch, episodes)
+    out = {}
+    for index, name in enumerate(names):
+        def chunk(start: int, keep: int, index=index) -> dict[str, np.ndarray]:
+            got = jax.device_get(rollout(jnp.int32(index), jnp.arange(start, start + size, dtype=jnp.int32)))
+            trace_steps = {k: np.asarray(v)[:, :keep] for k, v in got.pop("steps").items()}  # [T, keep]
+            active = trace_steps["active"]
+            seen = (trace_steps["goal_in_view"] & active).sum(axis=0) / np.maximum(active.sum(axis=0), 1)
+            return {**{k: np.asarray(v)[:keep] for k, v in got.items()}, "goal_in_view": seen}
+
+        e = in_chunks(episodes, size, chunk)
+        collision = e["collision"].astype(bool)
+        # a request neither delivered nor discarded was in progress when the episode ended
+        waiting = (e["plans_requested"] - e["plans_delivered"] - e["plans_discarded"]) > 0
+        out[name] = {
+            "success": float(e["success"].mean()),
+            "collision": float(collision.mean()),
+            "collision_waiting": float((collision & waiting).mean()),
+            "collision_moving": float((collision & ~waiting).mean()),
+            "timeout": float(e["timeout"].mean()),
+            "plans": float(e["plans_requested"].mean()),
+            "goal_in_view": float(e["goal_in_view"].mean()),
+        }
+    return out
+
+
+def screen(
+    env: str = "warehouse",
+    options: tuple[str, ...] = (),
+    delay: int = 20,
+    episodes: int = 1024,
+    standins: str = "all",
+    json_out: bool = False,
+) -> dict[str, dict[str, float]]:
+    """Measure a world with scripted stand-ins for the paper's methods, no training.
+
+    Args:
+        env: a registered gridworld (Warehouse or Evade, any version).
+        options: further ``rtmr.make`` settings as NAME=VALUE, e.g. view_size=10 robot_routes=floor.
+        delay: δ, steps.
+        episodes: evaluation episodes per stand-in (the protocol's episodes: the same for every row).
+        standins: "all" or a comma-separated list of freeze, avoid, fixed-clock-N, timing, one-plan,
+            safe-freeze, no-obstacles.
+        json_out: print JSON instead of a table.
+
+    Returns:
+        {stand-in: {"success", "collision", "collision_waiting", "collision_moving", "timeout",
+        "plans", "goal_in_view"}}: fractions, and plans per episode.
+    """
+    import rtmr
+    from rtmr.envs.gridworld.env import GridWorld
+    from rtmr.results.report import markdown
+    from rtmr.train.config import parse_options
+    from rtmr.train.methods import parse_method
+
+    check_int("delay", delay, 1)
+    check_int("episodes", episodes, 1)
+    settings = parse_options(list(options))
+    name = rtmr.registry.canonical(env)
+    probe, _ = rtmr.make(name, delay=delay, **settings)  # refuses an unknown setting before anything runs
+    if not isinstance(probe.env, GridWorld):
+        raise ConfigError(f"env={env!r} is not allowed: the stand-ins read a gridworld's state (Warehouse, Evade)")
+    names = list(STANDINS) if standins == "all" else [s.strip() for s in standins.split(",")]
+    for s in names:
+        if s not in STANDINS and not s.startswith("fixed-clock-"):
+            raise ConfigError(f"standins={s!r} is not allowed: stand-ins are {', '.join(STANDINS)} (or fixed-clock-N)")
+        if s.startswith("fixed-clock-"):
+            parse_method(s)
+    world = [s for s in names if s != "no-obstacles"]
+    results = run_standins(world, name, settings, delay, episodes) if world else {}
+    if "no-obstacles" in names:
+        results |= run_standins(["no-obstacles"], name, {**settings, "num_obstacles": 0}, delay, episodes)
+    results = {s: results[s] for s in names}
+    if json_out:
+        print(json.dumps({"env": name, "options": settings, "delay": delay, "episodes": episodes, "standins": results}))
+        return results
+    rows = []
+    for s, r in results.items():
+        from rtmr.train.methods import method_label
+
+        label = LABELS.get(s) or f"{method_label(s)} (stand-in)"
+        rows.append([label, f"{100 * r['success']:.1f}", f"{100 * r['collision']:.1f}",
+                     f"{100 * r['collision_waiting']:.1f} / {100 * r['collision_moving']:.1f}",
+                     f"{100 * r['timeout']:.1f}", f"{r['plans']:.2f}", f"{100 * r['goal_in_view']:.0f}"])
+    header = ["stand-in", "success %", "collision %", "… plan in progress / not", "time-out %", "plans / ep",
+              "goal in view, % of steps"]
+    shown = ", ".join(f"{k}={v!r}" for k, v in settings.items()) or "no options"
+    print(markdown(header, rows, [False] + [True] * 6,
+                   intro=f"{name} ({shown}), δ = {delay}, {episodes} episodes per stand-in, no training."), end="")
+    return results
