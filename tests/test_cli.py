@@ -42,6 +42,8 @@ import pytest
         (("table", "RUN", "--out", "OUT"), "nor a folder that holds an evaluated run"),
         (("compare", "RUN", "--vs", "seed=1", "--out", "OUT"), "vs='seed=1' is not allowed"),
         (("reproduce", "--seed", "3", "--out", "OUT"), "--seed is not allowed in a sweep"),
+        (("screen", "nope"), "unknown environment 'nope'"),
+        (("screen", "warehouse", "--standins", "sometimes"), "standins='sometimes'"),
         (("render", "--options", "bogus=1", "--out", "OUT.gif"), "bogus"),
         (("curves", "RUN", "--out", "OUT.png"), "hold no in-training evaluation of 'success_rate'"),
         (("curves", "NOPE", "--out", "OUT.png"), "no such run folder"),

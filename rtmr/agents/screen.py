@@ -13,8 +13,11 @@ within the threat distance, δ × the obstacles' speed + contact).
 
 from __future__ import annotations
 
-import json
-from typing import Any
+import json as json_lib
+from typing import Annotated, Any
+
+import numpy as np
+import tyro
 
 from rtmr.core.validation import ConfigError, check_int
 
@@ -28,10 +31,21 @@ LABELS = {"freeze": "Freeze (stand-in)", "avoid": "Avoid (stand-in)", "timing": 
 
 
 def contact(world: Any) -> float:
-    """Centre distance at which an obstacle touches the agent, units."""
+    """Centre distance at which an obstacle side-on touches the agent, units (the threat distance's
+    contact: δ × speed + this)."""
     from rtmr.envs.gridworld.geometry import AGENT_HALF
 
     return float(AGENT_HALF + world.obstacle_size)
+
+
+def corner_contact(world: Any) -> float:
+    """The largest centre distance at which an obstacle can still touch the agent's square: at its
+    corner (a box obstacle's corner too). The dodge keeps one unit beyond it."""
+    from rtmr.envs.gridworld.geometry import AGENT_HALF
+
+    box = getattr(world, "obstacle_kind", "box") == "box"
+    return float(np.sqrt(2.0) * (AGENT_HALF + world.obstacle_size) if box
+                 else np.sqrt(2.0) * AGENT_HALF + world.obstacle_size)
 
 
 def standin(name: str, env: Any, delay: int):
@@ -39,7 +53,7 @@ def standin(name: str, env: Any, delay: int):
     from rtmr.agents import standins
 
     world = env.env
-    base = standins.timing_policy(env.n_control, dodge=contact(world) + 1.0)
+    base = standins.timing_policy(env.n_control, dodge=corner_contact(world) + 1.0)
     if name in ("timing", "no-obstacles"):
         return base
     if name == "one-plan":
@@ -106,12 +120,12 @@ def run_standins(names: list[str], env_name: str, options: dict[str, Any], delay
 
 
 def screen(
-    env: str = "warehouse",
+    env: Annotated[str, tyro.conf.Positional, tyro.conf.arg(metavar="ENV")] = "warehouse",
     options: tuple[str, ...] = (),
     delay: int = 20,
     episodes: int = 1024,
     standins: str = "all",
-    json_out: bool = False,
+    json: bool = False,
 ) -> dict[str, dict[str, float]]:
     """Measure a world with scripted stand-ins for the paper's methods, no training.
 
@@ -122,7 +136,7 @@ def screen(
         episodes: evaluation episodes per stand-in (the protocol's episodes: the same for every row).
         standins: "all" or a comma-separated list of freeze, avoid, fixed-clock-N, timing, one-plan,
             safe-freeze, no-obstacles.
-        json_out: print JSON instead of a table.
+        json: print JSON instead of a table.
 
     Returns:
         {stand-in: {"success", "collision", "collision_waiting", "collision_moving", "timeout",
@@ -152,8 +166,8 @@ def screen(
     if "no-obstacles" in names:
         results |= run_standins(["no-obstacles"], name, {**settings, "num_obstacles": 0}, delay, episodes)
     results = {s: results[s] for s in names}
-    if json_out:
-        print(json.dumps({"env": name, "options": settings, "delay": delay, "episodes": episodes, "standins": results}))
+    if json:
+        print(json_lib.dumps({"env": name, "options": settings, "delay": delay, "episodes": episodes, "standins": results}))
         return results
     rows = []
     for s, r in results.items():

@@ -42,6 +42,11 @@ def test_the_command_prints_a_table_and_refuses_what_it_cannot_screen(capsys):
     text = capsys.readouterr().out
     assert "| Freeze (stand-in) |" in text and "| no obstacles |" in text and "no training" in text
     assert got["no-obstacles"]["collision"] == 0.0
+    import json
+
+    as_json = screen(env="Warehouse-v2", episodes=4, standins="no-obstacles", json=True)
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["standins"] == as_json and printed["env"] == "Warehouse-v2" and printed["delay"] == 20
     with pytest.raises(ConfigError, match="standins='sometimes'"):
         screen(env="Warehouse-v2", episodes=4, standins="sometimes")
     with pytest.raises(ConfigError, match="gridworld"):
