@@ -24,7 +24,7 @@ SUBCOMMANDS = {
     "compare": "rtmr.results.compare:compare",
     "table": "rtmr.results.tabulate:table",
     "analyze": "rtmr.analysis.analyze:analyze",
-    "screen": "rtmr.agents.screen:screen",
+    "screen": "rtmr.analysis.screen:screen",
 }
 
 

@@ -11,7 +11,7 @@ import json
 import sys
 import time
 
-from rtmr.agents.screen import run_standins
+from rtmr.analysis.screen import run_standins
 from rtmr.results.report import markdown
 from rtmr.results.select import load
 
@@ -41,7 +41,7 @@ def main(episodes: int) -> str:
                          f"{100 * s['success'] - ls:+.1f} / {100 * s['collision'] - lc:+.1f} / {s['plans'] - lp:+.2f}"])
     header = ["world", "options", "method", "learned seeds", "learned: success / collision % / plans",
               "stand-in", "stand-in − learned"]
-    footer = (f"Stand-ins on {episodes} protocol episodes per world at δ = 20 (`rtmr.agents.screen`); learned: the "
+    footer = (f"Stand-ins on {episodes} protocol episodes per world at δ = 20 (`rtmr.analysis.screen`); learned: the "
               "mean over the medium preset's seeds in docs/results/runs.csv (Table 3's evaluation, 2048 "
               "episodes). Screen time per world (3 stand-ins, one compile): "
               + ", ".join(f"{t:.0f} s" for t in seconds.values()) + ".")

@@ -6,7 +6,7 @@ import pytest
 
 import rtmr
 from rtmr.agents import standins
-from rtmr.agents.screen import run_standins, screen
+from rtmr.analysis.screen import run_standins, screen
 from rtmr.core.interface import DOWN, RIGHT, UP
 from rtmr.core.validation import ConfigError
 
