@@ -146,7 +146,7 @@ def screen(
     from rtmr.envs.gridworld.env import GridWorld
     from rtmr.results.report import markdown
     from rtmr.train.config import parse_options
-    from rtmr.train.methods import parse_method
+    from rtmr.train.methods import method_label, parse_method
 
     check_int("delay", delay, 1)
     check_int("episodes", episodes, 1)
@@ -171,8 +171,6 @@ def screen(
         return results
     rows = []
     for s, r in results.items():
-        from rtmr.train.methods import method_label
-
         label = LABELS.get(s) or f"{method_label(s)} (stand-in)"
         rows.append([label, f"{100 * r['success']:.1f}", f"{100 * r['collision']:.1f}",
                      f"{100 * r['collision_waiting']:.1f} / {100 * r['collision_moving']:.1f}",

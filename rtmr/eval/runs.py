@@ -14,31 +14,12 @@ from typing import Any
 from rtmr.core.delays import parse as parse_delay
 from rtmr.core.validation import ConfigError
 
+
 def evaluation_path(run_dir: Path, delay: str, episodes: int, deterministic: bool = True) -> Path:
     """Where ``evaluate_run`` writes: one file per (δ, episodes, mode); sampled ones end ``_sampled``."""
     safe = str(delay).replace(":", "-").replace(",", "_").replace("=", "p")
     mode = "" if deterministic else "_sampled"
     return Path(run_dir) / f"evaluation_delay{safe}_episodes{episodes}{mode}.json"
-
-
-def _evaluated(run_dir: Path, delay: str, episodes: int, deterministic: bool) -> list[dict]:
-    """The per-seed entries of the run's evaluation file at (δ, episodes, mode); [] when there is none."""
-    import json
-
-    path = evaluation_path(run_dir, delay, episodes, deterministic)
-    return json.loads(path.read_text())["seeds"] if path.exists() else []
-
-
-def evaluated_seeds(run_dir: Path, delay: str, episodes: int, deterministic: bool = True) -> dict[int, dict]:
-    """{seed: summary} of the run's evaluation at (δ, episodes, mode), in the file's order; {} when
-    it has not been evaluated so (yet)."""
-    return {int(s["seed"]): s["summary"] for s in _evaluated(run_dir, delay, episodes, deterministic)}
-
-
-def evaluated_episodes(run_dir: Path, delay: str, episodes: int, deterministic: bool = True) -> dict[int, dict]:
-    """{seed: {episode metric: [value per episode]}} of the same evaluation (``success``,
-    ``plans_requested``, ...; {} for a seed whose file kept no per-episode outcomes)."""
-    return {int(s["seed"]): s.get("episodes", {}) for s in _evaluated(run_dir, delay, episodes, deterministic)}
 
 
 def evaluate_run(

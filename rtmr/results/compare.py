@@ -51,22 +51,18 @@ def parse_vs(items: tuple[str, ...]) -> dict[str, str]:
     return out
 
 
-def _identity_of(path: Path, body: dict) -> tuple[str, str, str, str, str]:
-    """(env, options, preset, training, method) of the run an evaluation file belongs to: from its run's
+def _identity_of(path: Path, body: dict) -> dict[str, str]:
+    """``rtmr.results.table.identity`` of the run an evaluation file belongs to: from its run's
     ``config.json`` where the folder has one, else from the file itself (a published evaluation
     without its run; one written before files named their options is taken as of its registered
     environment's own settings, ``{}``)."""
-    from rtmr import registry
-    from rtmr.results.table import options_text
-    from rtmr.train.presets import beyond_preset
+    from rtmr.results.table import identity, options_text
     from rtmr.train.policy import load_config
 
     if (path.parent / "config.json").is_file():
-        config = load_config(path.parent)
-        env, options = registry.identity(config.env.name, config.env.plan_cost, config.env.options)
-        return env, options_text(options), config.preset, options_text(beyond_preset(config)), config.method
-    return (body["env"], options_text(body.get("options", {})), body.get("preset", ""),
-            options_text(body.get("training", {})), body["method"])
+        return identity(load_config(path.parent))
+    return {"env": body["env"], "options": options_text(body.get("options", {})), "preset": body.get("preset", ""),
+            "training": options_text(body.get("training", {})), "method": body["method"]}
 
 
 def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[int, dict]]:
@@ -90,10 +86,10 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
     for source in folders:
         for path in sorted(source.glob("**/evaluation_*.json")):
             body = json.loads(path.read_text())
-            env, options, preset, training, method = _identity_of(path, body)
-            same = (env, options, preset, training, canonical_delay(body["delay"]), int(body["episodes"]),
-                    bool(body["deterministic"]))
-            if same != tuple(config[k] for k in ONE) or method not in methods:
+            run = {**_identity_of(path, body), "delay": canonical_delay(body["delay"]),
+                   "episodes": int(body["episodes"]), "deterministic": bool(body["deterministic"])}
+            method = run["method"]
+            if any(run[k] != config[k] for k in ONE) or method not in methods:
                 continue
             for entry in body["seeds"]:
                 logs = {summary_name(k): v for k, v in entry.get("episodes", {}).items() if summary_name(k) in wanted}
@@ -156,7 +152,7 @@ def compare(
     Returns:
         [(method, [Paired per metric])] for the methods that have paired seeds.
     """
-    from rtmr.train.methods import parse_method
+    from rtmr.train.methods import method_order, parse_method
 
     if sum(map(bool, (vs, other, against))) != 1:
         raise ConfigError("vs, other and against are not allowed together or all missing: give exactly one of "
@@ -195,8 +191,7 @@ def compare(
     else:
         a_side, b_side = by_seed(base_rows), by_seed(other_rows)
     result, table_rows = [], []
-    for method in sorted(set(a_side) | set(b_side), key=lambda m: list(base_rows["method"]).index(m)
-                         if m in set(base_rows["method"]) else 10**6):
+    for method in method_order(list(set(a_side) | set(b_side))):
         if against is not None and method == against:
             continue
         a = a_side.get(against if against is not None else method, {})
@@ -207,21 +202,14 @@ def compare(
             table_rows.append((method, pairs, crossed_machines(a, b)))
     if not result:
         raise ConfigError(f"no paired evaluations for {base_sel.describe()} in {where}")
-    text = comparison(_order(table_rows), intro(base_rows, other_rows, changes, other, against, by, where))
+    text = comparison(table_rows, intro(base_rows, other_rows, changes, other, against, by, where))
     if echo:
         print(text, end="")
     if out is not None:
         from rtmr.io import atomic_write
 
         atomic_write(Path(out), text.encode())
-    return _order(result)
-
-
-def _order(rows: list) -> list:
-    from rtmr.train.methods import method_order
-
-    order = method_order([r[0] for r in rows])
-    return sorted(rows, key=lambda r: order.index(r[0]))
+    return result
 
 
 def describe_config(rows: pd.DataFrame) -> str:

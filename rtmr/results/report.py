@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from rtmr.core.validation import ConfigError
 from rtmr.eval.stats import Estimate, mean_ci
 from rtmr.results.paper import PAPER_TABLES
 from rtmr.train.methods import method_label, method_order, parse_method
@@ -64,7 +65,7 @@ def paper_row(env: str, method: str) -> tuple[float, ...] | None:
     table = PAPER_TABLES.get(family_title(env).lower(), {})
     try:
         m = parse_method(method)
-    except Exception:
+    except ConfigError:
         return None
     key = f"fixed-clock-{m.interval}" if m.interval else str(m)
     return table.get(key)
@@ -162,8 +163,6 @@ class Paired:
 def pair(base: dict[int, dict], other: dict[int, dict], metric: str, scale: float = 1.0) -> Paired | None:
     """``metric`` of the seeds in both ``base`` and ``other`` (None if they share none). Values
     that are lists (per-episode outcomes) are paired element by element within each seed."""
-    from rtmr.core.validation import ConfigError
-
     seeds = sorted(set(base) & set(other))
     if not seeds:
         return None

@@ -163,14 +163,8 @@ class Selection:
             method, _, text = item.partition("=")
             own.append((str(parse_method(method)), parse_seeds(text)))
         return cls(env, options, preset, training, names, every[0] if every else None, tuple(own),
-                   None if delay is None else str(delay).strip(), episodes,
+                   delay, episodes,
                    None if stochastic is None else not stochastic, machine)
-
-    def changed(self, **settings: Any) -> Selection:
-        """This selection with some filters replaced (``rtmr compare --vs``)."""
-        import dataclasses
-
-        return dataclasses.replace(self, **settings)
 
     def apply(self, df: pd.DataFrame) -> pd.DataFrame:
         mask = df["env"].notna()

@@ -68,22 +68,30 @@ def parse_options_text(text: str) -> dict[str, Any]:
     return value
 
 
+def identity(config: Any) -> dict[str, str]:
+    """What a row says its run was, from the run's ``TrainConfig``: ``env`` (the registered version
+    its settings amount to), ``options`` and ``training`` (canonical JSON of what differs from that
+    version and from the preset), ``preset`` and ``method``."""
+    from rtmr import registry
+    from rtmr.train.presets import beyond_preset
+
+    env, options = registry.identity(config.env.name, config.env.plan_cost, config.env.options)
+    return {"env": env, "options": options_text(options), "preset": config.preset,
+            "training": options_text(beyond_preset(config)), "method": config.method}
+
+
 def run_rows(config: Any, per_seed: Iterable[Mapping[str, float]], delay: str, episodes: int,
              deterministic: bool, host: str | None = None, date: str | None = None) -> list[dict[str, Any]]:
     """The rows of one evaluation of a trained run: ``config`` is its ``TrainConfig``; ``per_seed``
     each seed's summary with its ``"seed"``."""
-    from rtmr import registry
     from rtmr.provenance import machine, today
-    from rtmr.train.presets import beyond_preset
 
-    env, options = registry.identity(config.env.name, config.env.plan_cost, config.env.options)
+    run = identity(config)
     host = machine() if host is None else host
     date = today() if date is None else date
     rows = []
     for summary in per_seed:
-        row = {"env": env, "options": options_text(options), "preset": config.preset,
-               "training": options_text(beyond_preset(config)), "method": config.method,
-               "seed": int(summary["seed"]), "delay": canonical_delay(delay), "episodes": int(episodes),
+        row = {**run, "seed": int(summary["seed"]), "delay": canonical_delay(delay), "episodes": int(episodes),
                "deterministic": bool(deterministic)}
         # an environment that reports no collisions has none (the schema's check that the rates
         # add up to 1 refuses a row where something else ended episodes)
@@ -137,6 +145,12 @@ def check(df: pd.DataFrame, where: str = "the table") -> pd.DataFrame:
         raise ConfigError(f"{where}, line {i + 2}: {column}={value!r} is not allowed: {column} must be {allowed}")
 
     known = set(registry.names())
+    delay_spelling = {}  # each distinct δ parsed once: text -> its one spelling (None: not a δ)
+    for text in {str(v) for v in df["delay"]}:
+        try:
+            delay_spelling[text] = canonical_delay(text)
+        except ConfigError:
+            delay_spelling[text] = None
     for i, row in enumerate(df.to_dict("records")):
         for column in COLUMNS:
             value = row[column]
@@ -159,13 +173,11 @@ def check(df: pd.DataFrame, where: str = "the table") -> pd.DataFrame:
             v = row[column]
             if not (float(v) == int(float(v)) and int(float(v)) >= low):
                 refuse(i, column, v, f"an integer >= {low}")
-        try:
-            if canonical_delay(str(row["delay"])) != str(row["delay"]):
-                refuse(i, "delay", row["delay"], f"written as {canonical_delay(str(row['delay']))!r}, its one spelling")
-        except ConfigError as err:
-            if "its one spelling" in str(err):
-                raise
+        spelling = delay_spelling.get(str(row["delay"]))
+        if spelling is None:
             refuse(i, "delay", row["delay"], "a δ as rtmr evaluate --delay takes it")
+        if spelling != str(row["delay"]):
+            refuse(i, "delay", row["delay"], f"written as {spelling!r}, its one spelling")
         if _bool(row["deterministic"]) is None:
             refuse(i, "deterministic", row["deterministic"], "true or false")
         for column in METRICS:

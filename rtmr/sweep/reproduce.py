@@ -24,9 +24,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    import pandas as pd
-
 from rtmr.core.validation import check_int
 from rtmr.train.progress import duration
 from rtmr.sweep.specs import TRAINED, RunSpec, Sweep, folder_name, parse_envs, parse_methods, train_spec
@@ -83,12 +80,10 @@ def _stage_starts(out: Path, env: str) -> list[float]:
 
 
 def write_outputs(out: Path, sweep: Sweep, methods: list[str], seeds: list[int], delay: str, episodes: int,
-                  command: str) -> pd.DataFrame:
+                  command: str) -> None:
     """The results table of every evaluation in ``out`` (``OUT/runs.csv``) and, per environment,
     the table, its rows and figures of the reproduction's methods and seeds (``OUT/<env>/``), from
-    whatever evaluations exist. Returns the rows tabulated."""
-    import pandas as pd
-
+    whatever evaluations exist."""
     from rtmr.io import atomic_write
     from rtmr.results import table as results_table
     from rtmr.results.report import family_title
@@ -105,7 +100,7 @@ def write_outputs(out: Path, sweep: Sweep, methods: list[str], seeds: list[int],
     base = sweep.base
     settings = sweep.settings()
     preset_name = base.preset
-    sections, tabulated = [], []
+    sections = []
     for name in sweep.envs:
         env_name, options = registry.identity(name, base.env.plan_cost, base.env.options)
         picked = Selection(env=env_name, options=options_text(options), preset=preset_name, methods=tuple(methods),
@@ -125,11 +120,9 @@ def write_outputs(out: Path, sweep: Sweep, methods: list[str], seeds: list[int],
                                  + (f"\n{settings}" if settings else ""),
                                  stage_boundaries=_stage_starts(out, env))
         sections.append(md)
-        tabulated.append(picked)
     if sections:
         text = f"# Reproduction of Tables 1 and 2\n\nCommand: `{command}`\n\n" + "\n".join(sections)
         atomic_write(out / "tables.md", text.encode())
-    return pd.concat(tabulated, ignore_index=True) if tabulated else rows.iloc[0:0]
 
 
 def reproduce(

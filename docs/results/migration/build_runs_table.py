@@ -123,7 +123,7 @@ def main() -> None:
     from rtmr.results import table
 
     rows = legacy_rows()
-    df = table.combine([table.frame([r]) for r in rows], "the legacy files")
+    df = table.combine([table.frame(rows)], "the legacy files")
     out = ROOT / "docs" / "results" / table.FILE
     table.write(out, df)
     print(f"{len(rows)} legacy rows, {len(df)} distinct, written to {out.relative_to(ROOT)}", file=sys.stderr)
