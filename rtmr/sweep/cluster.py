@@ -246,9 +246,9 @@ def split_block(block: Block, out: Path) -> None:
         tmp.mkdir(parents=True)
         write_json(tmp / "config.json", {**body, "config_hash": config_hash(config), "config": to_json(config)})
         one = jax.tree.map(lambda x, i=index: x[i:i + 1], state)
-        ckpt.save(tmp / "checkpoints", one, {**data["meta"], "config": to_json(config)}, config_hash(config),
-                  final.stage_end)
         mine = [r for r in records if r.get("seed") == spec.seed]
+        meta = {**data["meta"], "config": to_json(config), "records": len(mine)}
+        ckpt.save(tmp / "checkpoints", one, meta, config_hash(config), final.stage_end)
         atomic_write(tmp / RECORDS, "".join(json.dumps(r) + "\n" for r in mine).encode())
         Records(tmp, [spec.seed], tensorboard=False, resume_step=final.env_steps).close()  # writes train.csv, eval.csv
         marker = {"preset": block_config.preset, "block": source.name, "seed_index": index}

@@ -208,7 +208,8 @@ class Run:
             self.position = (int(meta["stage"]), int(meta["stage_iteration"]))
             self.train_seconds = float(meta.get("train_seconds", 0.0))
         done = self.steps(self.schedule[self.position[0]], self.position[1])
-        self.records = self.folder.records(config.seeds, options.tensorboard, resume_step=done if resume else None)
+        self.records = self.folder.records(config.seeds, options.tensorboard, resume_step=done if resume else None,
+                                           resume_count=resume["meta"].get("records") if resume else None)
         self.progress = Progress(self.total_steps, done, options.progress)
         if self.records.tb_missing:
             self.progress.log("tensorboardX is not installed: no TensorBoard event files (pip install tensorboardX)")
@@ -284,14 +285,17 @@ class Run:
             "config": to_json(self.config),
             "num_actions": self.trainer.env.num_actions,
             "method": self.config.method,
+            "records": self.records.count,  # a resumption keeps these, so a record is never lost or doubled
         }
         path = self.folder.save(self.state, meta, self.config, stage_end, self.options.keep_checkpoints)
         self.last_save = time.monotonic()
         return path
 
     def end_stage(self, stage: StageSchedule) -> None:
-        path = self.save(stage, stage.iterations, stage.index)
+        # The record first: a run killed between the two resumes from the previous checkpoint and
+        # writes it again; the other order would lose it (the checkpoint says the stage is done).
         self.write("stage", stage, stage.iterations, [{"event": "end"}] * self.config.num_seeds)
+        path = self.save(stage, stage.iterations, stage.index)
         self.progress.log(f"{self.label(stage)} done at {self.steps(stage, stage.iterations):,} steps; "
                           f"checkpoint {path.name}")
 

@@ -48,26 +48,36 @@ def read_records(run_dir: Path) -> list[dict[str, Any]]:
 class Records:
     """Appends records to the run folder's files."""
 
-    def __init__(self, run_dir: Path, seeds: list[int], tensorboard: bool, resume_step: int | None = None):
+    def __init__(self, run_dir: Path, seeds: list[int], tensorboard: bool, resume_step: int | None = None,
+                 resume_count: int | None = None):
         """
         Args:
             run_dir: the run folder.
             seeds: the run's seed values, in order (records carry a ``seed`` field with one of them).
             tensorboard: also write TensorBoard event files, one folder per seed value.
             resume_step: drop records after this step (a resumed run), or None for a new run.
+            resume_count: keep exactly the first this many records (the count the checkpoint saw;
+                records written after it at the same step, such as a stage's start, are written
+                again by the resumed run); None: keep every record up to ``resume_step``
+                (checkpoints written before the count was saved).
         """
         self.run_dir = Path(run_dir)
         self.seeds = list(seeds)
         self.columns: dict[str, list[str]] = {}
+        self.count = 0  # records in metrics.jsonl (what a checkpoint saved now would keep)
         if resume_step is not None:
-            self._truncate(resume_step)
+            self._truncate(resume_step, resume_count)
         self.jsonl = open(self.run_dir / RECORDS, "a")
         self.csv_files = {kind: self._open_csv(kind) for kind in CSV_KINDS}
         self.tb = self._open_tensorboard(resume_step) if tensorboard else None
         self.tb_missing = tensorboard and self.tb is None
 
-    def _truncate(self, step: int) -> None:
-        kept = [r for r in read_records(self.run_dir) if r.get("step", 0) <= step and r.get("kind") != "final"]
+    def _truncate(self, step: int, count: int | None) -> None:
+        kept = read_records(self.run_dir)
+        if count is not None:
+            kept = kept[:count]
+        kept = [r for r in kept if r.get("step", 0) <= step and r.get("kind") != "final"]
+        self.count = len(kept)
         atomic_write(self.run_dir / RECORDS, "".join(json.dumps(r) + "\n" for r in kept).encode())
         for kind in CSV_KINDS:
             rows = [r for r in kept if r.get("kind") == kind]
@@ -102,6 +112,7 @@ class Records:
         record = {k: _clean(v) for k, v in record.items()}
         self.jsonl.write(json.dumps(record) + "\n")
         self.jsonl.flush()
+        self.count += 1
         kind = record.get("kind")
         if kind in self.csv_files:
             f = self.csv_files[kind]

@@ -97,8 +97,9 @@ class RunFolder:
         ckpt.prune(self.checkpoints, keep)
         return path
 
-    def records(self, seeds: list[int], tensorboard: bool, resume_step: int | None) -> Records:
-        return Records(self.path, seeds, tensorboard, resume_step=resume_step)
+    def records(self, seeds: list[int], tensorboard: bool, resume_step: int | None,
+                resume_count: int | None = None) -> Records:
+        return Records(self.path, seeds, tensorboard, resume_step=resume_step, resume_count=resume_count)
 
     def write_final(self, summary: dict[str, Any]) -> None:
         write_json(self.path / FINAL_EVAL, summary)

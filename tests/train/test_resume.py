@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import re
 import signal
@@ -67,6 +68,42 @@ def finished_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("finished") / "run"
     train_run(tiny_config(), options(out))
     return out
+
+
+def _without_clock(records: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in ("time", "sps")} for r in records]
+
+
+@pytest.mark.parametrize("crash", ["after the next stage started", "between a stage's end record and its checkpoint"])
+def test_a_crash_at_a_stage_boundary_neither_loses_nor_doubles_a_record(finished_run, tmp_path, crash):
+    """A run killed where records and the newest checkpoint share a step: resumed, its records are
+    the uninterrupted run's, one for one."""
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(finished_run, run)
+    records = read_records(run)
+    found = ckpt.list_checkpoints(run / "checkpoints")
+    first_end = next(c for c in found if c.stage_end == 0)
+    if crash == "after the next stage started":
+        # Stage 1's start record (and any start evaluation) were written after stage 0's
+        # checkpoint, at the same step; the process died before the next checkpoint.
+        keep_to = sum(r["step"] <= first_end.env_steps for r in records)
+        assert records[keep_to - 1].get("stage") == 1
+        newest = first_end
+    else:
+        # Stage 0's end record was written; its checkpoint was not.
+        keep_to = next(i for i, r in enumerate(records) if r.get("stage") == 0 and r.get("event") == "end") + 1
+        newest = found[found.index(first_end) - 1]
+    assert records[keep_to - 1]["step"] == first_end.env_steps
+    for c in found:
+        if c.env_steps > newest.env_steps or (c is not newest and c.env_steps == newest.env_steps):
+            c.path.unlink()
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records[:keep_to]))
+    for path in run.glob("final_eval*.json"):
+        path.unlink()
+    train_run(tiny_config(), options(run, resume=True))
+    assert _without_clock(read_records(run)) == _without_clock(records)
 
 
 def test_resume_with_another_config_is_refused_and_nothing_changes(finished_run):
