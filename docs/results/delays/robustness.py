@@ -12,7 +12,6 @@ docs/results/delays/.
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 import subprocess
 
@@ -25,12 +24,12 @@ EVAL_DELAYS = ["5", "10", "20", "30", "40", "uniform:10:30"]
 SEEDS = (0, 1, 2)
 
 
-def train_and_evaluate() -> None:
+def train_and_evaluate(flags: list[str]) -> None:
     from rtmr.eval.runs import evaluation_path
 
     for name, stages in STAGES.items():
         subprocess.run(["rtmr", "reproduce", "--env", "Warehouse-v2", "--preset", "medium", "--methods", "full",
-                        "--seeds", str(len(SEEDS)), "--out", str(OUT / name), "--stages", *stages], check=True)
+                        "--seeds", str(len(SEEDS)), "--out", str(OUT / name), "--stages", *stages, *flags], check=True)
         for seed in SEEDS:
             run = OUT / name / "warehouse" / "full" / f"seed{seed}"
             for delay in EVAL_DELAYS:
@@ -99,11 +98,11 @@ def render() -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--render", action="store_true")
-    args = parser.parse_args()
+    from rtmr.results.study import reproduce_flags, study_arguments
+
+    args = study_arguments(__doc__)
     if not args.render:
-        train_and_evaluate()
+        train_and_evaluate(reproduce_flags(args))
     render()
 
 

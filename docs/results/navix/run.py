@@ -10,7 +10,6 @@ Needs ``pip install -e ".[navix]"``. Runs go to results/navix/ (``rtmr reproduce
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 import subprocess
 
@@ -23,10 +22,10 @@ FLAGS = ["--preset", "quick", "--stages", "2:1000000", "--plan-cost", "0", "--nu
          "--deterministic", "--final-episodes", "2048", "--num-eval-envs", "128"]
 
 
-def train() -> None:
+def train(flags: list[str]) -> None:
     for env in ENVS:
         subprocess.run(["rtmr", "reproduce", "--env", env, "--methods", "full,never", "--seeds", "5",
-                        "--episodes", "2048", "--delay", "2", "--out", str(OUT), *FLAGS], check=True)
+                        "--episodes", "2048", "--delay", "2", "--out", str(OUT), *FLAGS, *flags], check=True)
 
 
 def render() -> None:
@@ -64,11 +63,11 @@ def render() -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--render", action="store_true")
-    args = parser.parse_args()
+    from rtmr.results.study import reproduce_flags, study_arguments
+
+    args = study_arguments(__doc__)
     if not args.render:
-        train()
+        train(reproduce_flags(args))
     render()
 
 

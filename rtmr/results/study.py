@@ -1,0 +1,21 @@
+"""The command line every study script under ``docs/results/`` shares: train (resumable) and
+render, or ``--render`` only from the results already there."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def study_arguments(doc: str | None, argv: list[str] | None = None) -> argparse.Namespace:
+    """Parse a study script's arguments: ``--render`` (write the page and figure from the results
+    only; nothing is trained) and ``--ray`` (train the runs as Ray tasks on a local cluster, two
+    at a time on two cores, through ``rtmr reproduce --ray``)."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--render", action="store_true", help="the page and figure from the results only")
+    parser.add_argument("--ray", action="store_true", help="train through rtmr reproduce --ray (local, 1 CPU a run)")
+    return parser.parse_args(argv)
+
+
+def reproduce_flags(args: argparse.Namespace) -> list[str]:
+    """The ``rtmr reproduce`` flags ``args`` asks for."""
+    return ["--ray", "local", "--cpus-per-run", "1"] if args.ray else []
