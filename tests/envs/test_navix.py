@@ -69,6 +69,38 @@ def test_success_and_collision_come_from_navix_events():
     assert ended["collision"] > 0  # random walks among three balls do get hit
 
 
+def test_a_step_that_reaches_the_goal_and_is_hit_is_a_collision_only():
+    """Among many random episodes some end with both of Navix's events on one step; each such
+    episode is a collision, and every episode ends exactly one way."""
+    env, params = rtmr.make("Navix-Dynamic-Obstacles-6x6-Random-v0", delay=2, horizon=100)
+    inner, p = env.env, params.env
+
+    def episode(key):
+        init_key, key = jax.random.split(key)
+        state = inner.init(init_key, p)
+
+        def body(carry, key):
+            state, ended, out = carry
+            act_key, step_key = jax.random.split(key)
+            tr = inner.transition(step_key, state, jax.random.randint(act_key, (), 0, 3), p)
+            events = tr.state.timestep.state.events
+            now = tr.terminated & ~ended
+            row = jnp.stack([tr.state.success, tr.state.collision,
+                             events.goal_reached.happened & events.ball_hit.happened]).astype(jnp.int32)
+            return (tr.state, ended | tr.terminated, jnp.where(now, row, out)), None
+
+        (_, ended, out), _ = jax.lax.scan(body, (state, jnp.zeros((), bool), jnp.zeros(3, jnp.int32)),
+                                          jax.random.split(key, 100))
+        return ended, out
+
+    ended, out = jax.jit(jax.vmap(episode))(jax.random.split(jax.random.key(0), 2048))
+    ended, out = np.asarray(ended), np.asarray(out)
+    success, collision, both = out[ended, 0], out[ended, 1], out[ended, 2].astype(bool)
+    assert (success + collision == 1).all()
+    assert both.any(), "no episode had both events: the case is not exercised"
+    assert (collision[both] == 1).all()
+
+
 def test_an_unknown_navix_name_is_refused():
     from rtmr.envs.navix import NavixEnv
 

@@ -10,7 +10,8 @@ Choices the mapping leaves open, and what they are here:
   a step.
 - **Ends.** Terminated = Navix's termination (the goal reached, a ball hit); truncated = the
   episode reached ``horizon`` steps without that (Navix's own ``max_steps`` by default).
-  ``success`` is a termination with the goal-reached event, ``collision`` one with a ball hit.
+  ``success`` is a termination with the goal-reached event and no ball hit, ``collision`` one
+  with a ball hit (a step with both is a collision, as in the gridworlds).
 - **Controls.** Navix's action set as it is (MiniGrid's: rotate ccw, rotate cw, forward, pickup,
   drop, toggle, done). ``stay_action`` is ``done``, which leaves the state as it is; no
   ``avoid_action`` is declared (moving away from a ball needs turning first: no one-step rule), so
@@ -117,8 +118,11 @@ class NavixEnv(PlanningEnvironment):
         events = nxt.state.events
         t = state.t + 1
         reward = jnp.asarray(nxt.reward, jnp.float32)
-        new = NavixState(timestep=_kept(nxt), t=t, success=terminated & events.goal_reached.happened,
-                         collision=terminated & events.ball_hit.happened, episode_return=state.episode_return + reward)
+        collision = terminated & events.ball_hit.happened
+        # A step that reaches the goal and is hit counts as a collision, not a success (the
+        # gridworlds' rule: success is reaching the goal without colliding).
+        new = NavixState(timestep=_kept(nxt), t=t, success=terminated & events.goal_reached.happened & ~collision,
+                         collision=collision, episode_return=state.episode_return + reward)
         return Transition(state=new, reward=reward, terminated=terminated, truncated=~terminated & (t >= params.horizon))
 
     def empty_plan(self) -> Plan:
