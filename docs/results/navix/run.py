@@ -23,43 +23,111 @@ FLAGS = ["--preset", "quick", "--stages", "2:1000000", "--plan-cost", "0", "--nu
 
 
 def train(flags: list[str]) -> None:
+    from rtmr.eval.runs import evaluation_path
+    from rtmr.sweep.specs import folder_name
+
     for env in ENVS:
         subprocess.run(["rtmr", "reproduce", "--env", env, "--methods", "full,never", "--seeds", "5",
                         "--episodes", "2048", "--delay", "2", "--out", str(OUT), *FLAGS, *flags], check=True)
+        for run in sorted((OUT / folder_name(env)).glob("*/seed*[0-9]")):  # the sampled policy beside it
+            if not evaluation_path(run, "2", 2048, False).exists():
+                subprocess.run(["rtmr", "evaluate", str(run), "--delay", "2", "--episodes", "2048", "--stochastic"],
+                               check=True)
+
+
+def _cell(values: list[float], digits: int = 1) -> str:
+    from rtmr.eval.stats import mean_ci
+
+    e = mean_ci(values)
+    return f"{e.mean:.{digits}f} ± {e.half_width:.{digits}f}"
 
 
 def render() -> None:
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
     from rtmr.eval.stats import mean_ci
     from rtmr.registry import family
     from rtmr.results.report import markdown
     from rtmr.results.select import load
     from rtmr.sweep.specs import folder_name
+    from rtmr.train.records import read_records
 
-    rows, runs = [], {}
     df = load([str(OUT)])
+    rows, verdicts = [], []
     for env in ENVS:
         for method in ("never", "full"):
-            cell = df[(df["env"] == env) & (df["method"] == method) & df["deterministic"]]
-            if cell.empty:
+            cell = df[(df["env"] == env) & (df["method"] == method)]
+            det, sam = cell[cell["deterministic"]], cell[~cell["deterministic"]]
+            if det.empty:
                 continue
-            s = mean_ci(list(100 * cell["success_rate"]))
-            p = mean_ci(list(cell["plans_per_episode"]))
-            rows.append([family(env), method, str(len(cell)), f"{s.mean:.1f} ± {s.half_width:.1f}",
-                         f"{p.mean:.2f} ± {p.half_width:.2f}"])
-            runs[(env, method)] = sorted((OUT / folder_name(env) / method).glob("seed*"))
-    footer = ("rtmr's PPO, quick preset's PPO settings, one stage of 1 M steps at δ = 2, r^p = 0; Table 3's final "
-              "evaluation (deterministic, 2048 episodes per seed); mean ± 95 % Student-t half-width over seeds. "
-              "`never`: the plan bit fixed at 0 (plain PPO). `python docs/results/navix/run.py`.")
-    (HERE / "table.md").write_text(markdown(["environment", "method", "seeds", "success %", "plans / episode"], rows,
-                                            [False, False, True, True, True], footer=footer))
-    for env in ENVS:
-        pairs = [(m, runs[(env, m)]) for m in ("never", "full") if runs.get((env, m))]
-        if pairs:
-            args = ["rtmr", "curves", *[str(r) for _, rs in pairs for r in rs], "--labels",
-                    *[m for m, rs in pairs for _ in rs], "--metric", "success_rate",
-                    "--out", str(HERE / f"{folder_name(env)}.png")]
-            subprocess.run(args, check=True)
-    print((HERE / "table.md").read_text(), end="")
+            rows.append([family(env), method, str(len(det)), _cell(list(100 * det["success_rate"])),
+                         _cell(list(100 * sam["success_rate"])) if len(sam) > 1 else "-",
+                         _cell(list(100 * det["collision_rate"])), _cell(list(det["plans_per_episode"]), 2)])
+            if method == "never":
+                e = mean_ci(list(100 * det["success_rate"]))
+                ok = e.mean >= 90 and e.mean - e.half_width > 80
+                verdicts.append(f"{family(env)}: `never` {e.mean:.1f} ± {e.half_width:.1f} % "
+                                f"({'passes' if ok else 'fails'} the rule)")
+    footer = ("rtmr's PPO, the quick preset's PPO settings, one stage of 1 M steps at δ = 2, r^p = 0; evaluated at "
+              "δ = 2 on 2048 episodes per seed, with the most likely action (Table 3's protocol, the rule's) and "
+              "sampled; mean ± 95 % Student-t half-width over seeds. `never`: the plan bit fixed at 0 (plain PPO). "
+              "`python docs/results/navix/run.py`.")
+    header = ["environment", "method", "seeds", "success % (deterministic)", "success % (sampled)",
+              "collisions % (deterministic)", "plans / episode (deterministic)"]
+    text = markdown(header, rows, [False, False, True, True, True, True, True], footer=footer)
+    ppo = OUT / "navix_ppo.json"
+    if ppo.exists():
+        done = json.loads(ppo.read_text())
+        prow = []
+        for env in ENVS:
+            mine = [r for r in done if r["env"] == env]
+            if mine:
+                prow.append([family(env), str(len(mine)),
+                             _cell([100 * r["deterministic"]["success_rate"] for r in mine]),
+                             _cell([100 * r["sampled"]["success_rate"] for r in mine]),
+                             _cell([100 * r["train_success_last10pct"] for r in mine]),
+                             f"{np.mean([r['train_seconds'] for r in mine]):.0f}"])
+        text += "\n" + markdown(
+            ["environment", "seeds", "success % (deterministic)", "success % (sampled)",
+             "success % in training (last 10 %)", "seconds a run"], prow, [False] + [True] * 5,
+            footer="Navix's own PPO (`navix.agents.PPO`) at its defaults, 1 M frames, the same two evaluations "
+                   "(2048 episodes each). `python docs/results/navix/navix_ppo.py`.")
+    text += "\n" + "; ".join(verdicts) + ".\n"
+    (HERE / "table.md").write_text(text)
+
+    fig, axes = plt.subplots(1, len(ENVS), figsize=(10, 3.4), squeeze=False)
+    for ax, env in zip(axes[0], ENVS):
+        for method, colour in (("never", "#4a7ab5"), ("full", "#c8553d")):
+            runs = sorted((OUT / folder_name(env) / method).glob("seed*[0-9]"))
+            for kind, metric, style, label in (("eval", "eval/success_rate", "-", "deterministic"),
+                                               ("train", "train/success_rate", ":", "sampled (training)")):
+                curves = [[(r["step"], r[metric]) for r in read_records(run) if r["kind"] == kind and metric in r]
+                          for run in runs]
+                curves = [c for c in curves if c]
+                if not curves:
+                    continue
+                n = min(len(c) for c in curves)
+                x = np.array([s for s, _ in curves[0][:n]])
+                y = 100 * np.array([[v for _, v in c[:n]] for c in curves])
+                stats = [mean_ci(list(y[:, i])) for i in range(n)] if len(curves) > 1 else None
+                m = y.mean(axis=0)
+                ax.plot(x, m, style, color=colour, label=f"{method}, {label}")
+                if stats:
+                    h = np.array([e.half_width for e in stats])
+                    ax.fill_between(x, m - h, m + h, color=colour, alpha=0.15)
+        ax.set_title(family(env), fontsize=9)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("success %")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(HERE / "curves.png", dpi=120)
+    print(text, end="")
 
 
 def main() -> None:
