@@ -313,6 +313,16 @@ def _gridworld_planner(name: str) -> Any:
 for _planner in ("bfs", "bfs-host"):
     register_planner(_planner, functools.partial(_gridworld_planner, _planner))
 
+
+def _mppi() -> Any:
+    from rtmr.envs.glide import MPPI
+
+    return MPPI()  # S, H, I: the environment's plan_samples, plan_horizon, plan_iterations
+
+
+register_planner("mppi", _mppi)
+
+
 def register_navix(name: str) -> None:
     """Register the Navix environment ``name`` under the same name (``rtmr.envs.navix``; navix is
     imported when it is first made)."""
@@ -338,3 +348,14 @@ def _evade() -> type:
 # Every version of the paper's environments, with what each changes: rtmr.versions.
 for _name, _settings in VERSIONS.items():
     register(_name, _warehouse if _name.startswith("Warehouse") else _evade, **_settings)
+
+
+def _glide() -> type:
+    from rtmr.envs.glide import Glide
+
+    return Glide
+
+
+# Its planner is ``mppi`` (which reports its work, for ``rtmr latency --by work``); the
+# environment's own planner is the same MPPI.
+register("Glide-v0", _glide, planner="mppi")

@@ -3,6 +3,7 @@
 A plan p is a fixed-capacity array of waypoints plus a valid count; ``count == 0`` is the empty
 plan p = ∅ that every episode starts with. A plan that could not reach the goal (the goal was
 walled in at request time) ends at the reachable cell nearest the goal and says so in ``partial``.
+``plan_ahead`` cuts a plan to its part ahead of the agent, for plan channels (``PLAN_VIEWS``).
 
 ``grid_shortest_path`` is a breadth-first search over a 4-connected occupancy grid, written as a
 wavefront (one whole-grid dilation per BFS layer) so that it is jit- and vmap-safe and vectorises
@@ -63,6 +64,23 @@ def check_capacity(capacity: int) -> None:
         capacity,
         "an integer >= 2 (a plan holds at least its start and its end)",
     )
+
+
+#: How an environment's plan channel may draw a plan (its ``plan_view``): ``"line"``, the whole
+#: path; ``"ahead"``, the part from the waypoint nearest the agent on (``plan_ahead``).
+PLAN_VIEWS = ("line", "ahead")
+
+
+def plan_ahead(plan: Plan, agent: jax.Array) -> Plan:
+    """``plan`` from its waypoint nearest ``agent`` on (ties: the later one), the waypoints behind
+    dropped; an empty plan stays empty."""
+    valid = jnp.arange(plan.waypoints.shape[0]) < plan.count
+    d2 = jnp.sum((plan.waypoints - agent.astype(jnp.float32)) ** 2, axis=-1)
+    # The last minimum: on a path that comes back near itself, the later point leads on.
+    key = jnp.where(valid, d2, jnp.inf)
+    start = plan.waypoints.shape[0] - 1 - jnp.argmin(key[::-1])
+    start = jnp.where(plan.count > 0, start, 0)
+    return plan.replace(waypoints=jnp.roll(plan.waypoints, -start, axis=0), count=plan.count - start)
 
 
 @struct.dataclass

@@ -3,7 +3,7 @@
 ``check_env_contract(env, params, select_action)`` checks the whole environment contract in one
 call; ``FakePlanningEnv`` is a tiny ``PlanningEnvironment``; ``rollout`` (batched, automatic
 reset) and ``scripted`` (one environment through given actions) run episodes; ``gridworld`` holds
-small maps and state edits for the Warehouse and Evade tests.
+small maps and state edits for the Warehouse and Evade tests, ``glide`` state edits for Glide's.
 """
 
 from rtmr.testing.contract import check_env_contract

@@ -37,28 +37,12 @@ from rtmr.core import raster
 from rtmr.core.interface import MOVES, NUM_CONTROLS, STAY, ObservationSpec, Transition
 from rtmr.core import validation
 from rtmr.core.validation import require
-from rtmr.core.planner import Plan, check_capacity, empty_plan
+from rtmr.core.planner import PLAN_VIEWS, Plan, check_capacity, empty_plan, plan_ahead
 from rtmr.core.realtime import PlanningEnvironment
 from rtmr.envs.gridworld import generator, geometry, motion, observation
 from rtmr.envs.gridworld.geometry import AGENT_HALF, AGENT_SPEED, CELL, GOAL_HALF
 from rtmr.envs.gridworld.lattice import Lattice
 from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState
-
-
-#: How the plan channel draws the plan (``GridWorld(plan_view=...)``).
-PLAN_VIEWS = ("line", "ahead")
-
-
-def plan_ahead(plan: Plan, agent: jax.Array) -> Plan:
-    """``plan`` from its waypoint nearest ``agent`` on (ties: the later one), the waypoints behind
-    dropped; an empty plan stays empty."""
-    valid = jnp.arange(plan.waypoints.shape[0]) < plan.count
-    d2 = jnp.sum((plan.waypoints - agent.astype(jnp.float32)) ** 2, axis=-1)
-    # The last minimum: on a path that comes back near itself, the later point leads on.
-    key = jnp.where(valid, d2, jnp.inf)
-    start = plan.waypoints.shape[0] - 1 - jnp.argmin(key[::-1])
-    start = jnp.where(plan.count > 0, start, 0)
-    return plan.replace(waypoints=jnp.roll(plan.waypoints, -start, axis=0), count=plan.count - start)
 
 
 class GridWorld(PlanningEnvironment):
