@@ -88,6 +88,43 @@ def draw_world(env: Any, state: Any, scale: int = 3):
     return image
 
 
+def draw_glide(env: Any, state: Any, scale: int = 3):
+    """The whole Glide world of one real-time state as a PIL image (``scale`` pixels per unit):
+    the wall band, the drifting disks, the goal, the plan, the agent with its velocity, and the
+    agent's view."""
+    from PIL import Image, ImageDraw
+
+    from rtmr.envs.glide.observation import PIXEL
+
+    world, arena = env.env, env.env.arena
+    s = jax.device_get(state)
+    es = s.env_state
+    side = int(round(arena.size * scale))
+    image = Image.new("RGB", (side, side), GRAY)
+    draw = ImageDraw.Draw(image)
+    inner = arena.wall * scale
+    draw.rectangle([inner, inner, side - inner - 1, side - inner - 1], fill=WHITE)
+
+    def disk(center, r, color, outline=None):
+        x, y = float(center[0]), float(center[1])
+        draw.ellipse([(x - r) * scale, (y - r) * scale, (x + r) * scale, (y + r) * scale], fill=color, outline=outline)
+
+    for p in np.asarray(es.obstacles.position):
+        disk(p, arena.obstacle_radius, RED)
+    disk(es.goal.position, arena.goal_radius, BLUE)
+    count = int(s.plan.count)
+    if count > 0:
+        points = [(float(x) * scale, float(y) * scale) for x, y in np.asarray(s.plan.waypoints)[:count]]
+        draw.line(points * 2 if count == 1 else points, fill=PLAN_GREEN, width=max(1, scale))
+    a, v = np.asarray(es.agent, float), np.asarray(es.velocity, float)
+    draw.line([tuple(a * scale), tuple((a + 4 * v) * scale)], fill=BLACK, width=max(1, scale // 2))  # 4 steps on
+    disk(es.agent, arena.agent_radius, GREEN, outline=BLACK)
+    half = world.view_size * PIXEL / 2
+    draw.rectangle([(a[0] - half) * scale, (a[1] - half) * scale, (a[0] + half) * scale - 1, (a[1] + half) * scale - 1],
+                   outline=VIEW, width=2)
+    return image
+
+
 def observation_tiles(obs: np.ndarray, tile: int = 128) -> list[tuple[str, Any]]:
     """The observation's channels as grayscale tiles plus a colour composite, with their names.
 
@@ -133,7 +170,8 @@ def spec_tiles(base: Any, spec: Any, tile: int = 128) -> tuple[list[tuple[str, A
 
 def render_frame(env: Any, state: Any, params: Any, observation: Any | None = None, scale: int = 3, title: str = ""):
     """One frame: the world, the agent's observation channels, and t, w, δ. For an environment
-    other than the gridworlds, the observation alone (its image channels, its vector as text).
+    other than the gridworlds and Glide, the observation alone (its image channels, its vector as
+    text).
 
     Args:
         env: a ``RealTimeEnv``.
@@ -155,12 +193,14 @@ def render_frame(env: Any, state: Any, params: Any, observation: Any | None = No
     s = jax.device_get(state)
     tile = 128
     extra = ""
+    from rtmr.envs.glide import Glide
+
     if isinstance(env.env, GridWorld):
         world_image = draw_world(env, s, scale)
         tiles = observation_tiles(np.asarray(jax.device_get(observation.base)), tile)
         named = len(CHANNELS)
     else:
-        world_image = Image.new("RGB", (0, 0), WHITE)
+        world_image = draw_glide(env, s, scale) if isinstance(env.env, Glide) else Image.new("RGB", (0, 0), WHITE)
         tiles, extra = spec_tiles(jax.device_get(observation.base), env.env.observation_spec(), tile)
         named = len(tiles)
     header, label, gap = 28, 16, 8

@@ -81,3 +81,25 @@ def test_render_refuses_what_it_cannot_do(tmp_path):
         commands.render(checkpoint=str(tmp_path / "no_run"), out=str(tmp_path / "x.gif"), options=("view_size=16",))
     with pytest.raises(ConfigError, match="no setting bogus"):
         commands.render(out=str(tmp_path / "x.gif"), steps=1, options=("bogus=1",))
+
+
+def test_a_glide_frame_shows_its_world_and_an_episode_makes_a_gif(tmp_path):
+    env, params = rtmr.make("Glide-v0", delay=2)
+    history = record_episode(env, params, scripted_policy("random", env), jax.random.key(0), steps=3)
+    state, obs = history[-1]
+    world = viewer.draw_glide(env, state, scale=3)
+    assert world.size == (480, 480)
+    pixels = np.asarray(world)
+    agent = (np.asarray(state.env_state.agent) * 3).astype(int)
+    assert tuple(pixels[agent[1], agent[0]]) == viewer.GREEN
+    goal = (np.asarray(state.env_state.goal.position) * 3).astype(int)
+    assert tuple(pixels[goal[1], goal[0]]) == viewer.BLUE
+    disk = (np.asarray(state.env_state.obstacles.position[0]) * 3).astype(int)
+    assert tuple(pixels[disk[1], disk[0]]) in (viewer.RED, viewer.GREEN, viewer.BLUE)
+    assert tuple(pixels[1, 1]) == viewer.GRAY  # the wall band
+    frame = viewer.render_frame(env, state, params, obs)
+    assert frame.width > world.width + 128 and frame.height >= world.height
+    out = tmp_path / "glide.gif"
+    commands.render(env="glide", policy="random", out=str(out), steps=2)
+    with Image.open(out) as im:
+        assert im.n_frames == 3 and im.size[0] > 480
