@@ -19,3 +19,22 @@ def study_arguments(doc: str | None, argv: list[str] | None = None) -> argparse.
 def reproduce_flags(args: argparse.Namespace) -> list[str]:
     """The ``rtmr reproduce`` flags ``args`` asks for."""
     return ["--ray", "local", "--cpus-per-run", "1"] if args.ray else []
+
+
+#: The one results table every published page is made from.
+RUNS = "docs/results/runs.csv"
+
+
+def publish(folders: list[str], runs: str = RUNS) -> int:
+    """Add the rows of every evaluated run under each folder (``rtmr reproduce --out``, ``rtmr
+    train --out``: their evaluation files, ``rtmr.results.select.folder_rows``) to the results
+    table ``runs``; a row already there is kept once, one that disagrees with it is refused before
+    anything is written (``rtmr.results.table.append``). Returns the rows added."""
+    from pathlib import Path
+
+    from rtmr.results import table
+    from rtmr.results.select import folder_rows
+
+    before = len(table.read(runs)) if Path(runs).exists() else 0
+    rows = [r for folder in folders for r in folder_rows(folder).to_dict("records")]
+    return len(table.append(runs, rows)) - before

@@ -37,38 +37,45 @@ def train_and_evaluate(flags: list[str]) -> None:
                     subprocess.run(["rtmr", "evaluate", str(run), "--delay", delay, "--episodes", "2048"], check=True)
 
 
-def render() -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from rtmr.eval.stats import mean_ci
-    from rtmr.results.report import markdown
+def _series(path: str) -> dict:
+    """{trained ("fixed" | "drawn"): {metric: [(evaluation δ, [value per seed])]}} over the seeds
+    both trainings have at that δ, from the results table ``path``."""
     from rtmr.results.select import load
 
-    df = load([str(OUT / "fixed"), str(OUT / "drawn")])
-    df = df[df["deterministic"] & (df["episodes"] == 2048) & (df["method"] == "full")]
+    df = load([path])
+    df = df[(df["env"] == "Warehouse-v2") & (df["preset"] == "medium") & (df["method"] == "full")
+            & df["deterministic"] & (df["episodes"] == 2048)]
+    df = df[df["training"].str.contains("curriculum.stages")]  # this study's runs (the preset's own have none)
     df = df.assign(trained=["drawn" if "uniform" in t else "fixed" for t in df["training"]])
-    rows, series = [], {"fixed": {}, "drawn": {}}
+    series: dict = {"fixed": {}, "drawn": {}}
     for delay in EVAL_DELAYS:
-        cell = df[df["delay"] == delay]
-        per = {k: {int(r["seed"]): r for r in g.to_dict("records")} for k, g in cell.groupby("trained")}
+        per = {k: {int(r["seed"]): r for r in g.to_dict("records")}
+               for k, g in df[df["delay"] == delay].groupby("trained")}
         if set(per) != {"fixed", "drawn"}:
             continue
         seeds = sorted(set(per["fixed"]) & set(per["drawn"]))
-        line = [delay]
         for metric, scale in (("success_rate", 100.0), ("plans_per_episode", 1.0)):
-            a = [scale * per["fixed"][s][metric] for s in seeds]
-            b = [scale * per["drawn"][s][metric] for s in seeds]
+            for k in ("fixed", "drawn"):
+                series[k].setdefault(metric, []).append((delay, [scale * per[k][s][metric] for s in seeds]))
+    return series
+
+
+def table(path: str) -> str:
+    """The page ``table.md`` from the results table ``path`` (docs/results/pages.py remakes it)."""
+    from rtmr.eval.stats import mean_ci
+    from rtmr.results.report import markdown
+
+    series = _series(path)
+    rows = []
+    for i, (delay, _) in enumerate(series["fixed"].get("success_rate", [])):
+        line = [delay]
+        for metric, digits in (("success_rate", 1), ("plans_per_episode", 2)):
+            a, b = series["fixed"][metric][i][1], series["drawn"][metric][i][1]
             ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
             bold = "**" if abs(ed.mean) > ed.half_width else ""
-            line += [f"{ea.mean:.1f} ± {ea.half_width:.1f}" if scale > 1 else f"{ea.mean:.2f} ± {ea.half_width:.2f}",
-                     f"{eb.mean:.1f} ± {eb.half_width:.1f}" if scale > 1 else f"{eb.mean:.2f} ± {eb.half_width:.2f}",
-                     f"{bold}{ed.mean:+.1f} ± {ed.half_width:.1f}{bold}" if scale > 1
-                     else f"{bold}{ed.mean:+.2f} ± {ed.half_width:.2f}{bold}"]
-            for k, values in (("fixed", a), ("drawn", b)):
-                series[k].setdefault(metric, []).append((delay, values))
+            line += [f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}",
+                     f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
+                     f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
         rows.append(line)
     header = ["evaluated at δ", "success: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)",
               "plans: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)"]
@@ -76,7 +83,24 @@ def render() -> None:
               f"{', '.join(map(str, SEEDS))}, Table 3's evaluation (deterministic, 2048 episodes per seed and δ); "
               "mean ± 95 % Student-t half-width over seeds; bold: the paired difference is beyond the noise. "
               "`python docs/results/delays/robustness.py`.")
-    (HERE / "table.md").write_text(markdown(header, rows, [False] + [True] * 6, footer=footer))
+    return markdown(header, rows, [False] + [True] * 6, footer=footer)
+
+
+def render() -> None:
+    """Publish the rows, write ``table.md`` from the results table and the figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rtmr.eval.stats import mean_ci
+    from rtmr.results.study import RUNS, publish
+
+    folders = [str(OUT / name) for name in STAGES if (OUT / name / "runs.csv").exists()]
+    if folders:
+        print(f"published {publish(folders)} new rows to {RUNS}")
+    (HERE / "table.md").write_text(table(RUNS))
+    series = _series(RUNS)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for ax, (metric, label) in zip(axes, (("success_rate", "success %"), ("plans_per_episode", "plans / episode"))):
         for k, colour in (("fixed", "#4a7ab5"), ("drawn", "#c8553d")):

@@ -68,8 +68,10 @@ def run(name: str, seed: int) -> dict:
         success, collision, timeout = (float(v) for v in out.mean(axis=0))
         return {"success_rate": success, "collision_rate": collision, "timeout_rate": timeout}
 
+    from rtmr.provenance import machine
+
     key = jax.random.PRNGKey(1000 + seed)
-    return {"env": name, "seed": seed, "train_seconds": round(seconds, 1), "train_success_last10pct": train_success,
+    return {"env": name, "seed": seed, "machine": machine(), "train_seconds": round(seconds, 1), "train_success_last10pct": train_success,
             "deterministic": episodes(key, False), "sampled": episodes(key, True)}
 
 

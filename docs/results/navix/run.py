@@ -42,23 +42,20 @@ def _cell(values: list[float], digits: int = 1) -> str:
     return f"{e.mean:.{digits}f} ± {e.half_width:.{digits}f}"
 
 
-def render() -> None:
+def table(path: str) -> str:
+    """The page ``table.md``: rtmr's rows of the results table ``path`` for the two environments,
+    and Navix's own PPO from ``navix_ppo.json`` beside them (docs/results/pages.py remakes it)."""
     import json
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
 
     from rtmr.eval.stats import mean_ci
     from rtmr.registry import family
     from rtmr.results.report import markdown
     from rtmr.results.select import load
-    from rtmr.sweep.specs import folder_name
-    from rtmr.train.records import read_records
 
-    df = load([str(OUT)])
+    df = load([path])
+    df = df[(df["preset"] == "quick") & (df["delay"] == "2") & (df["episodes"] == 2048)]
     rows, verdicts = [], []
     for env in ENVS:
         for method in ("never", "full"):
@@ -81,7 +78,7 @@ def render() -> None:
     header = ["environment", "method", "seeds", "success % (deterministic)", "success % (sampled)",
               "collisions % (deterministic)", "plans / episode (deterministic)"]
     text = markdown(header, rows, [False, False, True, True, True, True, True], footer=footer)
-    ppo = OUT / "navix_ppo.json"
+    ppo = HERE / "navix_ppo.json"
     if ppo.exists():
         done = json.loads(ppo.read_text())
         prow = []
@@ -91,16 +88,42 @@ def render() -> None:
                 prow.append([family(env), str(len(mine)),
                              _cell([100 * r["deterministic"]["success_rate"] for r in mine]),
                              _cell([100 * r["sampled"]["success_rate"] for r in mine]),
+                             _cell([100 * r["deterministic"]["collision_rate"] for r in mine]),
                              _cell([100 * r["train_success_last10pct"] for r in mine]),
                              f"{np.mean([r['train_seconds'] for r in mine]):.0f}"])
         text += "\n" + markdown(
             ["environment", "seeds", "success % (deterministic)", "success % (sampled)",
-             "success % in training (last 10 %)", "seconds a run"], prow, [False] + [True] * 5,
+             "collisions % (deterministic)", "success % in training (last 10 %)", "seconds a run"], prow,
+            [False] + [True] * 6,
             footer="Navix's own PPO (`navix.agents.PPO`) at its defaults, 1 M frames, the same two evaluations "
-                   "(2048 episodes each). `python docs/results/navix/navix_ppo.py`.")
-    text += "\n" + "; ".join(verdicts) + ".\n"
-    (HERE / "table.md").write_text(text)
+                   "(2048 episodes each). `python docs/results/navix/navix_ppo.py`, measured on "
+                   f"{done[0].get('machine', 'this machine')}.")
+    return text + "\n" + "; ".join(verdicts) + ".\n"
 
+
+def render() -> None:
+    """Publish the rows, write ``table.md`` from the results table and the learning curves from
+    the runs' records."""
+    import shutil
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from rtmr.eval.stats import mean_ci
+    from rtmr.registry import family
+    from rtmr.results.study import RUNS, publish
+    from rtmr.sweep.specs import folder_name
+    from rtmr.train.records import read_records
+
+    if (OUT / "runs.csv").exists():
+        print(f"published {publish([str(OUT)])} new rows to {RUNS}")
+    if (OUT / "navix_ppo.json").exists():
+        shutil.copyfile(OUT / "navix_ppo.json", HERE / "navix_ppo.json")
+    text = table(RUNS)
+    (HERE / "table.md").write_text(text)
     fig, axes = plt.subplots(1, len(ENVS), figsize=(10, 3.4), squeeze=False)
     for ax, env in zip(axes[0], ENVS):
         for method, colour in (("never", "#4a7ab5"), ("full", "#c8553d")):
