@@ -39,6 +39,10 @@ WORLDS = {
 NOT_80 = "--methods freeze,avoid,fixed-clock-10,fixed-clock-20,fixed-clock-40,full"
 
 
+#: The A* study's D (docs/results/planners/latency.json).
+ASTAR_D = "categorical:6=0.125,10=0.125,12=0.125,15=0.125,18=0.125,24=0.125,36=0.125,125=0.125"
+
+
 def _table(out: str, filters: str) -> tuple[str, str]:
     return f"{out}/table.md", f"rtmr table {RUNS} --out {out} {filters}"
 
@@ -107,6 +111,9 @@ PAGES = [
       for rp in ("0.05", "0.1")),
     _compare("docs/results/worlds/w7/full_against_freeze.md",
              f"--env Warehouse-v1 --options '{WORLDS['w7']}' {MEDIUM} --methods freeze,full --against freeze"),
+    _compare("docs/results/planners/astar_to_bfs.md",
+             f"--env Warehouse-v2 --options '{{\"planner\": \"examples.astar:planner\"}}' --preset quick --stochastic "
+             f"--episodes 512 --delay {ASTAR_D} --vs 'options={{\"planner\": \"bfs\"}}'"),
 ]
 
 #: Pages printed by a study's own script from the same table: page -> (script, its function).

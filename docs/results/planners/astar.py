@@ -55,6 +55,41 @@ def train(d: str, flags: list[str]) -> None:
                        check=True)
 
 
+def plan_agreement(states: int = 128) -> str:
+    """A* against the BFS on the same sampled states: identical plans, path lengths, turns."""
+    import numpy as np
+
+    import rtmr
+    from rtmr.analysis.latency import sample_states
+
+    astar, params = rtmr.make(ENV, planner=ASTAR)
+    bfs, _ = rtmr.make(ENV, planner="bfs")
+
+    def shape(env, state):
+        plan = env.planner.plan(env.env, state, params.env)
+        w = np.asarray(plan.waypoints)[: int(plan.count)]
+        length = float(np.abs(np.diff(w, axis=0)).sum()) if len(w) > 1 else 0.0
+        d = np.sign(np.diff(w, axis=0))
+        return w, length, int(np.sum(np.any(d[1:] != d[:-1], axis=1))) if len(w) > 2 else 0
+
+    same, lengths, turns = 0, [], []
+    for state in sample_states(astar, params, states, SEED):
+        (wa, la, ta), (wb, lb, tb) = shape(astar, state), shape(bfs, state)
+        same += int(wa.shape == wb.shape and np.allclose(wa, wb))
+        lengths.append((la, lb))
+        turns.append((ta, tb))
+    lengths, turns = np.array(lengths), np.array(turns)
+    lines = ["| on the same sampled states | A* | BFS |", "|---|---:|---:|",
+             f"| identical plans | {same} of {states} | |",
+             f"| path length, units: median / mean | {np.median(lengths[:, 0]):.1f} / {lengths[:, 0].mean():.2f} | "
+             f"{np.median(lengths[:, 1]):.1f} / {lengths[:, 1].mean():.2f} |",
+             f"| plans of unequal length | {int(np.sum(lengths[:, 0] != lengths[:, 1]))} | |",
+             f"| turns a plan, mean | {turns[:, 0].mean():.2f} | {turns[:, 1].mean():.2f} |", "",
+             f"{ENV}, {states} states sampled as `rtmr latency` samples them (seed {SEED}). "
+             "`python docs/results/planners/astar.py --render`."]
+    return "\n".join(lines) + "\n"
+
+
 def render(result: dict) -> None:
     import matplotlib
 
@@ -83,6 +118,8 @@ def render(result: dict) -> None:
     fig.tight_layout()
     fig.savefig(HERE / "latency.png", dpi=120)
     print((HERE / "latency.md").read_text(), end="")
+    (HERE / "plans.md").write_text(plan_agreement())
+    print((HERE / "plans.md").read_text(), end="")
 
 
 def main() -> None:
