@@ -46,6 +46,17 @@ def test_the_plan_cost_benchmark_times_real_plans_and_the_search_alone():
     assert all(r["plan_ms_per_plan"] > 0 and r["bfs_ms_per_plan"] > 0 for r in body["rows"])
 
 
+def test_the_plan_cost_benchmark_times_mppi_with_its_work_and_an_option():
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "plan_cost.py"), "--env", "glide", "--states", "2",
+                          "--repeats", "1", "--chunks", "1", "--options", "plan_samples=64"],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    body = json.loads(out.stdout)
+    assert body["env"] == "Glide" and body["planner"] == "mppi" and body["grid"] is None
+    assert body["options"] == {"plan_samples": 64} and body["work_per_plan"] == 64 * 20 * 3
+    assert body["rows"][0]["plan_ms_per_plan"] > 0 and "bfs_ms_per_plan" not in body["rows"][0]
+
+
 def test_the_conv_layout_variants_compute_the_networks_function():
     import jax
     import jax.numpy as jnp
