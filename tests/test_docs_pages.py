@@ -17,7 +17,7 @@ def test_every_published_page_is_what_its_command_writes(monkeypatch):
     pages = load_pages()
     monkeypatch.chdir(ROOT)
     assert pages.check() == []
-    listed = {p for p, _ in pages.PAGES} | set(pages.UNBACKED)
+    listed = {p for p, _ in pages.PAGES} | set(pages.SCRIPTS) | set(pages.UNBACKED)
     tables = {str(p.relative_to(ROOT)) for p in (ROOT / "docs" / "results").glob("**/*.md")
               if p.name == "table.md" or "against" in p.name or "_to_" in p.name or p.name.startswith("rule2_")}
     assert tables <= listed, sorted(tables - listed)  # no page outside the list, so none can drift

@@ -121,6 +121,7 @@ SCRIPTS = {
     "docs/results/rewards/grid.md": ("docs/results/rewards/grid.py", "grid"),
     "docs/results/rewards/rule2.md": ("docs/results/rewards/rule2.py", "rule2"),
     "docs/results/status.md": ("docs/results/status.py", "status"),
+    "docs/results/navix/table.md": ("docs/results/navix/run.py", "table"),
 }
 
 #: Pages that cannot be made from docs/results/runs.csv, and why.
