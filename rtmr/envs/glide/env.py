@@ -35,6 +35,7 @@ from rtmr.core.interface import DOWN, LEFT, NUM_CONTROLS, RIGHT, STAY, UP, Image
 from rtmr.core.planner import PLAN_VIEWS, Plan, check_capacity, empty_plan, plan_ahead
 from rtmr.core.realtime import PlanningEnvironment
 from rtmr.core.validation import check_int, is_int, require
+from rtmr.envs import episode
 from rtmr.envs.glide import dynamics, generator, observation
 from rtmr.envs.glide.planners import MPPI
 from rtmr.envs.glide.types import Arena, GlideConfig, GlideParams, GlideState
@@ -131,33 +132,13 @@ class Glide(PlanningEnvironment):
 
         before = jnp.linalg.norm(state.agent - goal.position)
         progress = params.progress_weight * (before - jnp.linalg.norm(agent - goal.position)) / arena.size
-        episode_progress = state.episode_progress + progress
-        refund = jnp.where(collision, params.collision_refund * jnp.maximum(episode_progress, 0.0), 0.0)
-        reward = (jnp.where(success, params.success_reward, 0.0) + jnp.where(collision, params.collision_reward, 0.0)
-                  + progress - refund).astype(jnp.float32)
-        new = state.replace(
-            agent=agent,
-            velocity=velocity,
-            goal=goal,
-            obstacles=obstacles,
-            previous_obstacles=state.obstacles.position,
-            t=t,
-            success=success,
-            collision=collision,
-            timeout=truncated,
-            episode_return=state.episode_return + reward,
-            episode_progress=episode_progress,
-        )
+        reward, counters = episode.step_counters(state, success, collision, truncated, progress, params)
+        new = state.replace(agent=agent, velocity=velocity, goal=goal, obstacles=obstacles,
+                            previous_obstacles=state.obstacles.position, **counters)
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)
 
     def metrics(self, state: GlideState) -> dict[str, jax.Array]:
-        return {
-            "success": state.success.astype(jnp.float32),
-            "collision": state.collision.astype(jnp.float32),
-            "timeout": state.timeout.astype(jnp.float32),
-            "length": state.t.astype(jnp.float32),
-            "return": state.episode_return,
-        }
+        return episode.metrics(state)
 
     # --- declarations ------------------------------------------------------------------------
 

@@ -15,6 +15,7 @@ import math
 import jax
 import jax.numpy as jnp
 
+from rtmr.envs import episode
 from rtmr.envs.glide.dynamics import heading_of
 from rtmr.envs.glide.types import Arena, Drift, GlideParams, GlideState
 
@@ -54,7 +55,6 @@ def start_state(key: jax.Array, arena: Arena, num_obstacles: int, candidates: in
     disks = disks.reshape(num_obstacles, 2)  # also for K = 0
     angles = 2 * math.pi * jax.random.uniform(key_angles, (num_obstacles + 1,))
     obstacles = idle(disks, angles[1:])
-    false = jnp.zeros((), bool)
     return GlideState(
         agent=agent,
         velocity=jnp.zeros((2,), jnp.float32),
@@ -62,10 +62,5 @@ def start_state(key: jax.Array, arena: Arena, num_obstacles: int, candidates: in
         obstacles=obstacles,
         previous_obstacles=obstacles.position,
         seed=jax.random.bits(key_seed, (), jnp.uint32),
-        t=jnp.zeros((), jnp.int32),
-        success=false,
-        collision=false,
-        timeout=false,
-        episode_return=jnp.zeros((), jnp.float32),
-        episode_progress=jnp.zeros((), jnp.float32),
+        **episode.start_counters(),
     )

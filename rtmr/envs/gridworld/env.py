@@ -39,6 +39,7 @@ from rtmr.core import validation
 from rtmr.core.validation import require
 from rtmr.core.planner import PLAN_VIEWS, Plan, check_capacity, empty_plan, plan_ahead
 from rtmr.core.realtime import PlanningEnvironment
+from rtmr.envs import episode
 from rtmr.envs.gridworld import generator, geometry, motion, observation
 from rtmr.envs.gridworld.geometry import AGENT_HALF, AGENT_SPEED, CELL, GOAL_HALF
 from rtmr.envs.gridworld.lattice import Lattice
@@ -174,26 +175,9 @@ class GridWorld(PlanningEnvironment):
         truncated = ~terminated & (t >= params.horizon)
 
         progress = self.progress(state.agent, agent, goal.position, params)
-        episode_progress = state.episode_progress + progress
-        refund = jnp.where(collision, params.collision_refund * jnp.maximum(episode_progress, 0.0), 0.0)
-        reward = (
-            jnp.where(success, params.success_reward, 0.0)
-            + jnp.where(collision, params.collision_reward, 0.0)
-            + progress
-            - refund
-        ).astype(jnp.float32)
-        new = GridWorldState(
-            agent=agent,
-            goal=goal,
-            obstacles=obstacles,
-            previous_obstacles=state.obstacles.position,
-            t=t,
-            success=success,
-            collision=collision,
-            timeout=truncated,
-            episode_return=state.episode_return + reward,
-            episode_progress=episode_progress,
-        )
+        reward, counters = episode.step_counters(state, success, collision, truncated, progress, params)
+        new = GridWorldState(agent=agent, goal=goal, obstacles=obstacles, previous_obstacles=state.obstacles.position,
+                             **counters)
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)
 
     def progress(self, agent: jax.Array, agent_next: jax.Array, goal: jax.Array, params: GridWorldParams) -> jax.Array:
@@ -204,13 +188,7 @@ class GridWorld(PlanningEnvironment):
         return params.progress_weight * (before - after) / self.world_size
 
     def metrics(self, state: GridWorldState) -> dict[str, jax.Array]:
-        return {
-            "success": state.success.astype(jnp.float32),
-            "collision": state.collision.astype(jnp.float32),
-            "timeout": state.timeout.astype(jnp.float32),
-            "length": state.t.astype(jnp.float32),
-            "return": state.episode_return,
-        }
+        return episode.metrics(state)
 
     # --- planner and observation -------------------------------------------------------------
 

@@ -15,6 +15,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
+from rtmr.envs import episode
 from rtmr.envs.gridworld import motion
 from rtmr.envs.gridworld.types import GridWorldParams, GridWorldState
 
@@ -42,18 +43,12 @@ def start_state(
     agent = cells[motion.int_from_bits(bits[0], 0, n_starts - 1)]
     goal = pick_far(cells[motion.int_from_bits(bits[1 : m + 1], 0, n_starts - 1)], agent, params.start_distance)
     obstacles = init_obstacles(key_obstacles, agent, params)
-    false = jnp.zeros((), bool)
     return GridWorldState(
         agent=agent,
         goal=motion.idle(goal, bits[m + 1]),
         obstacles=obstacles,
         previous_obstacles=obstacles.position,
-        t=jnp.zeros((), jnp.int32),
-        success=false,
-        collision=false,
-        timeout=false,
-        episode_return=jnp.zeros((), jnp.float32),
-        episode_progress=jnp.zeros((), jnp.float32),
+        **episode.start_counters(),
     )
 
 
