@@ -7,8 +7,9 @@ exclude ``bool``; numbers are finite reals (numpy scalars included, ``bool`` exc
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -72,3 +73,32 @@ def check_number(
         allowed = "a finite number"
     require(bool(ok), field, value, allowed)
     return float(value)
+
+
+def ordered(config: Any, low: str, high: str) -> None:
+    """Refuse ``config.<high>`` below ``config.<low>`` (a range such as a burst's durations)."""
+    lo, hi = getattr(config, low), getattr(config, high)
+    require(hi >= lo, high, hi, f"an integer >= {low} ({lo})")
+
+
+@dataclasses.dataclass(frozen=True)
+class TunableConfig:
+    """Base of an environment's tunable settings: a frozen dataclass whose ``__post_init__``
+    (the subclass's) validates each field and stores it with ``_set``; ``params()`` turns the
+    fields into the traced params dataclass ``params_class``."""
+
+    params_class: ClassVar[type]
+
+    def _set(self, field: str, value: Any) -> None:
+        """Store the validated (plain ``int`` or ``float``) value of ``field``."""
+        object.__setattr__(self, field, value)
+
+    def params(self) -> Any:
+        """The traced params (``params_class``): fields declared ``int`` as [] int32, the others
+        [] float32."""
+        import jax.numpy as jnp
+
+        return self.params_class(**{
+            f.name: (jnp.int32 if f.type in (int, "int") else jnp.float32)(getattr(self, f.name))
+            for f in dataclasses.fields(self)
+        })

@@ -1,5 +1,6 @@
 """What the episodes of rtmr's worlds with goals and collisions share (Warehouse, Evade, Glide):
-how a step's outcome becomes R_e, the counters a start state holds, and the metrics read from them.
+where a start state puts the goal and the obstacles (far enough from the agent), how a step's
+outcome becomes R_e, the counters a start state holds, and the metrics read from them.
 
 R_e on a step: ``success_reward`` on success, ``collision_reward`` on collision, plus the progress
 term, less the collision refund: with ``collision_refund = c`` a collision also gives back ``c``
@@ -12,6 +13,20 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+
+
+def pick_far(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
+    """The first of ``candidates`` ([M, 2]) at least ``distance`` from ``anchor`` ([2]), else the
+    farthest. Returns [2]."""
+    d = jnp.linalg.norm((candidates - anchor).astype(jnp.float32), axis=-1)
+    ok = d >= distance
+    return candidates[jnp.where(jnp.any(ok), jnp.argmax(ok), jnp.argmax(d))]
+
+
+def pick_clear(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
+    """Per row of ``candidates`` ([K, M, 2]): the first at least ``distance`` from ``anchor``, else
+    the farthest. Returns [K, 2]."""
+    return jax.vmap(pick_far, in_axes=(0, None, None))(candidates, anchor, distance)
 
 
 def outcome_reward(success: jax.Array, collision: jax.Array, progress: jax.Array, episode_progress: jax.Array,

@@ -19,13 +19,13 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from rtmr.core.validation import check_int, check_number, require
+from rtmr.core.validation import check_int, check_number, ordered, require
 from rtmr.envs.evade.generator import blob_starts
 from rtmr.envs.gridworld import geometry, motion
 from rtmr.envs.gridworld.env import GridWorld
 from rtmr.envs.gridworld.geometry import CELL
 from rtmr.envs.gridworld.motion import Burst
-from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState, ordered
+from rtmr.envs.gridworld.types import GridWorldConfig, GridWorldParams, GridWorldState
 
 #: blob radius, world units (Table 4)
 BLOB_RADIUS = 6.0

@@ -20,14 +20,6 @@ from rtmr.envs.glide.dynamics import heading_of
 from rtmr.envs.glide.types import Arena, Drift, GlideParams, GlideState
 
 
-def pick_far(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
-    """The first of ``candidates`` ([M, 2]) at least ``distance`` from ``anchor`` ([2]), else the
-    farthest. Returns [2]."""
-    d = jnp.linalg.norm(candidates - anchor, axis=-1)
-    ok = d >= distance
-    return candidates[jnp.where(jnp.any(ok), jnp.argmax(ok), jnp.argmax(d))]
-
-
 def idle(position: jax.Array, angle: jax.Array) -> Drift:
     """Idle movers at ``position`` ([..., 2]) heading at ``angle`` ([...], radians)."""
     return Drift(position=position, heading=heading_of(angle),
@@ -48,10 +40,10 @@ def start_state(key: jax.Array, arena: Arena, num_obstacles: int, candidates: in
     key_agent, key_goal, key_disks, key_angles, key_seed = jax.random.split(key, 5)
     low, high = arena.free_box(arena.obstacle_radius)
     agent = jax.random.uniform(key_agent, (2,), minval=low, maxval=high)
-    goal = pick_far(jax.random.uniform(key_goal, (candidates, 2), minval=low, maxval=high), agent,
-                    params.start_distance)
+    goal = episode.pick_far(jax.random.uniform(key_goal, (candidates, 2), minval=low, maxval=high), agent,
+                            params.start_distance)
     draws = jax.random.uniform(key_disks, (num_obstacles, candidates, 2), minval=low, maxval=high)
-    disks = jax.vmap(pick_far, in_axes=(0, None, None))(draws, agent, params.obstacle_clearance)
+    disks = episode.pick_clear(draws, agent, params.obstacle_clearance)
     disks = disks.reshape(num_obstacles, 2)  # also for K = 0
     angles = 2 * math.pi * jax.random.uniform(key_angles, (num_obstacles + 1,))
     obstacles = idle(disks, angles[1:])

@@ -12,13 +12,12 @@ Coordinates are image-style world units, as in the gridworlds: x grows to the ri
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import jax
-import jax.numpy as jnp
 from flax import struct
 
-from rtmr.core.validation import check_int, check_number, require
+from rtmr.core.validation import TunableConfig, check_int, check_number, ordered
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +62,7 @@ class GlideParams:
 
 
 @dataclasses.dataclass(frozen=True)
-class GlideConfig:
+class GlideConfig(TunableConfig):
     """Glide's tunable settings, validated on construction (``ConfigError`` naming the field).
     Integer fields become [] int32 params, number fields [] float32."""
 
@@ -126,20 +125,8 @@ class GlideConfig:
         self._set("start_distance", check_number("start_distance", self.start_distance, 0.0))
         self._set("obstacle_clearance", check_number("obstacle_clearance", self.obstacle_clearance, 0.0))
         self._set("plan_margin", check_number("plan_margin", self.plan_margin, 0.0))
-        for low, high in (("goal_move_min", "goal_move_max"), ("obstacle_move_min", "obstacle_move_max")):
-            lo, hi = getattr(self, low), getattr(self, high)
-            require(hi >= lo, high, hi, f"an integer >= {low} ({lo})")
-
-    def _set(self, field: str, value: Any) -> None:
-        """Store the validated (plain ``int`` or ``float``) value of ``field``."""
-        object.__setattr__(self, field, value)
-
-    def params(self) -> GlideParams:
-        """The traced params: fields declared ``int`` as [] int32, the others [] float32."""
-        return self.params_class(**{
-            f.name: (jnp.int32 if f.type in (int, "int") else jnp.float32)(getattr(self, f.name))
-            for f in dataclasses.fields(self)
-        })
+        ordered(self, "goal_move_min", "goal_move_max")
+        ordered(self, "obstacle_move_min", "obstacle_move_max")
 
 
 @struct.dataclass

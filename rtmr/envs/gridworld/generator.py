@@ -41,7 +41,7 @@ def start_state(
     m = candidates
     bits = jax.random.bits(key_starts, (m + 2,), jnp.uint32)
     agent = cells[motion.int_from_bits(bits[0], 0, n_starts - 1)]
-    goal = pick_far(cells[motion.int_from_bits(bits[1 : m + 1], 0, n_starts - 1)], agent, params.start_distance)
+    goal = episode.pick_far(cells[motion.int_from_bits(bits[1 : m + 1], 0, n_starts - 1)], agent, params.start_distance)
     obstacles = init_obstacles(key_obstacles, agent, params)
     return GridWorldState(
         agent=agent,
@@ -56,17 +56,4 @@ def clear_positions(bits: jax.Array, cells: jax.Array, anchor: jax.Array, distan
     """K obstacle centres, [K, 2] int32: per row of ``bits`` ([K, M] uint32) M draws from ``cells``
     ([F, 2]), of which the first at least ``distance`` from ``anchor`` (else the farthest)."""
     draws = motion.int_from_bits(bits, 0, cells.shape[0] - 1)
-    return pick_clear(cells[draws], anchor, distance).reshape(bits.shape[0], 2)
-
-
-def pick_far(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
-    """The first of ``candidates`` ([M, 2]) at least ``distance`` from ``anchor``, else the farthest."""
-    d = jnp.linalg.norm((candidates - anchor).astype(jnp.float32), axis=-1)
-    ok = d >= distance
-    return candidates[jnp.where(jnp.any(ok), jnp.argmax(ok), jnp.argmax(d))]
-
-
-def pick_clear(candidates: jax.Array, anchor: jax.Array, distance: jax.Array) -> jax.Array:
-    """Per row of ``candidates`` ([K, M, 2]): the first at least ``distance`` from ``anchor``, else
-    the farthest. Returns [K, 2]."""
-    return jax.vmap(pick_far, in_axes=(0, None, None))(candidates, anchor, distance)
+    return episode.pick_clear(cells[draws], anchor, distance).reshape(bits.shape[0], 2)

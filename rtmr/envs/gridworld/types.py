@@ -13,10 +13,9 @@ import dataclasses
 from typing import Any, ClassVar
 
 import jax
-import jax.numpy as jnp
 from flax import struct
 
-from rtmr.core.validation import check_int, check_number, require
+from rtmr.core.validation import TunableConfig, check_int, check_number, ordered
 from rtmr.envs.gridworld.motion import Burst
 
 
@@ -38,7 +37,7 @@ class GridWorldParams:
 
 
 @dataclasses.dataclass(frozen=True)
-class GridWorldConfig:
+class GridWorldConfig(TunableConfig):
     """The tunable settings of a gridworld, validated on construction (``ConfigError`` naming the
     field). Integer fields become [] int32 params, number fields [] float32."""
 
@@ -83,23 +82,6 @@ class GridWorldConfig:
         self._set("plan_margin", check_int("plan_margin", self.plan_margin, 0))
         ordered(self, "goal_move_min", "goal_move_max")
 
-    def _set(self, field: str, value: Any) -> None:
-        """Store the validated (plain ``int`` or ``float``) value of ``field``."""
-        object.__setattr__(self, field, value)
-
-    def params(self) -> Any:
-        """The traced params (``params_class``): fields declared ``int`` as [] int32, the others
-        [] float32."""
-        return self.params_class(**{
-            f.name: (jnp.int32 if f.type in (int, "int") else jnp.float32)(getattr(self, f.name))
-            for f in dataclasses.fields(self)
-        })
-
-
-def ordered(config: Any, low: str, high: str) -> None:
-    """Refuse ``config.<high>`` below ``config.<low>`` (a burst range)."""
-    lo, hi = getattr(config, low), getattr(config, high)
-    require(hi >= lo, high, hi, f"an integer >= {low} ({lo})")
 
 
 @struct.dataclass
