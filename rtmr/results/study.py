@@ -4,6 +4,7 @@ render, or ``--render`` only from the results already there."""
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 
 def study_arguments(doc: str | None, argv: list[str] | None = None) -> argparse.Namespace:
@@ -19,6 +20,14 @@ def study_arguments(doc: str | None, argv: list[str] | None = None) -> argparse.
 def reproduce_flags(args: argparse.Namespace) -> list[str]:
     """The ``rtmr reproduce`` flags ``args`` asks for."""
     return ["--ray", "local", "--cpus-per-run", "1"] if args.ray else []
+
+
+def run_study(doc: str | None, train: Any, render: Any, argv: list[str] | None = None) -> None:
+    """A study script's ``main``: ``train(reproduce_flags)`` unless ``--render``, then ``render()``."""
+    args = study_arguments(doc, argv)
+    if not args.render:
+        train(reproduce_flags(args))
+    render()
 
 
 #: The one results table every published page is made from.

@@ -7,6 +7,7 @@ from __future__ import annotations
 import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,6 +58,20 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def mean_band(ax, x: Sequence[float], values: Sequence[Sequence[float]], color: Any, label: str, style: str = "-",
+              alpha: float = 0.15) -> None:
+    """The mean over seeds of ``values`` ([points][seeds]) against ``x``, with its 95 % Student-t
+    band (``rtmr.eval.stats.mean_ci``) where there are at least two seeds."""
+    from rtmr.eval.stats import mean_ci
+
+    stats = [mean_ci(list(v)) for v in values]
+    m = np.array([e.mean for e in stats])
+    ax.plot(x, m, style, color=color, label=label)
+    if all(len(v) > 1 for v in values):
+        h = np.array([e.half_width for e in stats])
+        ax.fill_between(x, m - h, m + h, color=color, alpha=alpha)
 
 
 def plot_metrics(methods: Sequence[str], panels: Sequence[Mapping], path: str, title: str) -> None:

@@ -14,6 +14,17 @@ def test_render_only_and_ray_are_read_and_ray_becomes_reproduce_flags():
     assert args.render and reproduce_flags(args) == ["--ray", "local", "--cpus-per-run", "1"]
 
 
+def test_run_study_trains_with_the_flags_then_renders_and_render_only_skips_training():
+    from rtmr.results.study import run_study
+
+    calls = []
+    run_study("doc", lambda flags: calls.append(("train", flags)), lambda: calls.append(("render",)), ["--ray"])
+    assert calls == [("train", ["--ray", "local", "--cpus-per-run", "1"]), ("render",)]
+    calls.clear()
+    run_study("doc", lambda flags: calls.append(("train", flags)), lambda: calls.append(("render",)), ["--render"])
+    assert calls == [("render",)]
+
+
 def test_an_unknown_flag_is_refused(capsys):
     with pytest.raises(SystemExit) as exit_info:
         study_arguments("doc", ["--seeds", "3"])

@@ -84,3 +84,26 @@ def test_metrics_figure_stacks_title_legend_and_panels_without_overlap_or_gap(nu
     assert max(tops) <= key_box.y0, "a panel overlaps the legend"
     assert key_box.y0 - min(tops) < 0.08, "a gap is left between the legend and the panels"
     plt.close(fig)
+
+
+def test_mean_band_draws_the_mean_and_a_student_t_band_only_with_two_seeds():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from rtmr.eval.stats import mean_ci
+    from rtmr.viz.plots import mean_band
+
+    fig, ax = plt.subplots()
+    mean_band(ax, [1, 2], [[1.0, 3.0], [2.0, 6.0]], "red", "two seeds")
+    line, = ax.get_lines()
+    assert list(line.get_ydata()) == [2.0, 4.0] and line.get_label() == "two seeds"
+    band = ax.collections[0].get_paths()[0].vertices[:, 1]
+    h1, h2 = mean_ci([1.0, 3.0]).half_width, mean_ci([2.0, 6.0]).half_width  # h2 > h1: the second point's band is wider
+    assert np.isclose(band.max(), 4.0 + h2) and np.isclose(band.min(), 4.0 - h2)
+    assert np.isclose(band, 2.0 + h1).any() and np.isclose(band, 2.0 - h1).any()
+    mean_band(ax, [1, 2], [[1.0], [2.0]], "blue", "one seed")
+    assert len(ax.collections) == 1  # no band for one seed
+    plt.close(fig)

@@ -93,8 +93,8 @@ def render() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rtmr.eval.stats import mean_ci
     from rtmr.results.study import RUNS, publish
+    from rtmr.viz.plots import mean_band
 
     folders = [str(OUT / name) for name in STAGES if (OUT / name / "runs.csv").exists()]
     if folders:
@@ -107,12 +107,8 @@ def render() -> None:
             points = [(d, v) for d, v in series[k].get(metric, []) if d.isdigit()]
             if not points:
                 continue
-            x = [int(d) for d, _ in points]
-            stats = [mean_ci(v) for _, v in points]
-            m = [e.mean for e in stats]
-            h = [e.half_width for e in stats]
-            ax.plot(x, m, "o-", color=colour, label=f"trained at {'20' if k == 'fixed' else 'uniform{10..30}'}")
-            ax.fill_between(x, [a - b for a, b in zip(m, h)], [a + b for a, b in zip(m, h)], color=colour, alpha=0.2)
+            mean_band(ax, [int(d) for d, _ in points], [v for _, v in points], colour,
+                      f"trained at {'20' if k == 'fixed' else 'uniform{10..30}'}", style="o-", alpha=0.2)
         ax.set_xlabel("evaluation δ (fixed)")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=8)
@@ -122,12 +118,9 @@ def render() -> None:
 
 
 def main() -> None:
-    from rtmr.results.study import reproduce_flags, study_arguments
+    from rtmr.results.study import run_study
 
-    args = study_arguments(__doc__)
-    if not args.render:
-        train_and_evaluate(reproduce_flags(args))
-    render()
+    run_study(__doc__, train_and_evaluate, render)
 
 
 if __name__ == "__main__":

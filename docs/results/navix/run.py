@@ -110,13 +110,12 @@ def render() -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
-    from rtmr.eval.stats import mean_ci
     from rtmr.registry import family
     from rtmr.results.study import RUNS, publish
     from rtmr.sweep.specs import folder_name
     from rtmr.train.records import read_records
+    from rtmr.viz.plots import mean_band
 
     if (OUT / "runs.csv").exists():
         print(f"published {publish([str(OUT)])} new rows to {RUNS}")
@@ -136,14 +135,9 @@ def render() -> None:
                 if not curves:
                     continue
                 n = min(len(c) for c in curves)
-                x = np.array([s for s, _ in curves[0][:n]])
-                y = 100 * np.array([[v for _, v in c[:n]] for c in curves])
-                stats = [mean_ci(list(y[:, i])) for i in range(n)] if len(curves) > 1 else None
-                m = y.mean(axis=0)
-                ax.plot(x, m, style, color=colour, label=f"{method}, {label}")
-                if stats:
-                    h = np.array([e.half_width for e in stats])
-                    ax.fill_between(x, m - h, m + h, color=colour, alpha=0.15)
+                x = [s for s, _ in curves[0][:n]]
+                mean_band(ax, x, [[100 * c[i][1] for c in curves] for i in range(n)], colour, f"{method}, {label}",
+                          style=style)
         ax.set_title(family(env), fontsize=9)
         ax.set_xlabel("environment steps")
         ax.set_ylabel("success %")
@@ -154,12 +148,9 @@ def render() -> None:
 
 
 def main() -> None:
-    from rtmr.results.study import reproduce_flags, study_arguments
+    from rtmr.results.study import run_study
 
-    args = study_arguments(__doc__)
-    if not args.render:
-        train(reproduce_flags(args))
-    render()
+    run_study(__doc__, train, render)
 
 
 if __name__ == "__main__":

@@ -123,13 +123,9 @@ def render(result: dict) -> None:
 
 
 def main() -> None:
-    from rtmr.results.study import reproduce_flags, study_arguments
+    from rtmr.results.study import run_study
 
-    args = study_arguments(__doc__)
-    result = measure_d()
-    if not args.render:
-        train(result["delay"], reproduce_flags(args))
-    render(result)
+    run_study(__doc__, lambda flags: train(measure_d()["delay"], flags), lambda: render(measure_d()))
 
 
 if __name__ == "__main__":
