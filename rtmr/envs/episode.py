@@ -49,12 +49,13 @@ def outcome_reward(success: jax.Array, collision: jax.Array, progress: jax.Array
     return reward, episode_progress
 
 
-def step_counters(state: Any, success: jax.Array, collision: jax.Array, timeout: jax.Array, progress: jax.Array,
-                  params: Any) -> tuple[jax.Array, dict[str, jax.Array]]:
-    """R_e of one step from ``state`` and the per-episode fields of the state after it (t, success,
-    collision, timeout, episode_return, episode_progress), as ``outcome_reward`` counts them."""
+def step_counters(state: Any, t: jax.Array, success: jax.Array, collision: jax.Array, timeout: jax.Array,
+                  progress: jax.Array, params: Any) -> tuple[jax.Array, dict[str, jax.Array]]:
+    """R_e of one step from ``state`` and the per-episode fields of the state after it (``t``, the
+    step count after it, as given; success, collision, timeout, episode_return, episode_progress),
+    as ``outcome_reward`` counts them."""
     reward, episode_progress = outcome_reward(success, collision, progress, state.episode_progress, params)
-    return reward, {"t": state.t + 1, "success": success, "collision": collision, "timeout": timeout,
+    return reward, {"t": t, "success": success, "collision": collision, "timeout": timeout,
                     "episode_return": state.episode_return + reward, "episode_progress": episode_progress}
 
 

@@ -132,7 +132,7 @@ class Glide(PlanningEnvironment):
 
         before = jnp.linalg.norm(state.agent - goal.position)
         progress = params.progress_weight * (before - jnp.linalg.norm(agent - goal.position)) / arena.size
-        reward, counters = episode.step_counters(state, success, collision, truncated, progress, params)
+        reward, counters = episode.step_counters(state, t, success, collision, truncated, progress, params)
         new = state.replace(agent=agent, velocity=velocity, goal=goal, obstacles=obstacles,
                             previous_obstacles=state.obstacles.position, **counters)
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)

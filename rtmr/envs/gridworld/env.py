@@ -175,7 +175,7 @@ class GridWorld(PlanningEnvironment):
         truncated = ~terminated & (t >= params.horizon)
 
         progress = self.progress(state.agent, agent, goal.position, params)
-        reward, counters = episode.step_counters(state, success, collision, truncated, progress, params)
+        reward, counters = episode.step_counters(state, t, success, collision, truncated, progress, params)
         new = GridWorldState(agent=agent, goal=goal, obstacles=obstacles, previous_obstacles=state.obstacles.position,
                              **counters)
         return Transition(state=new, reward=reward, terminated=terminated, truncated=truncated)
