@@ -21,10 +21,10 @@ from rtmr.core.validation import ConfigError
 from rtmr.train.config import parse_options
 
 
-def policy_fn(name: str, env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
+def policy_fn(name: str, env: Any, params: Any = None) -> Callable[[jax.Array, Any, Any], jax.Array]:
     """A batched policy ``(keys [B], states, observations) -> [B] int32`` for ``name``
-    (``rtmr.agents.scripted.SCRIPTED``)."""
-    return jax.vmap(scripted_policy(name, env))
+    (``rtmr.agents.scripted.SCRIPTED``; ``params``, the wrapper's, for ``standin``)."""
+    return jax.vmap(scripted_policy(name, env, params))
 
 
 def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 512, delay: int = 2, seed: int = 0,
@@ -33,7 +33,7 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
 
     Args:
         env: registered environment name (``warehouse``, ``evade``, ...).
-        policy: ``random``, ``heuristic`` or ``stay`` (``rtmr.agents.scripted.scripted_policy``).
+        policy: ``random``, ``heuristic``, ``stay`` or ``standin`` (``rtmr.agents.scripted.scripted_policy``).
         episodes: number of episodes (one per parallel environment).
         delay: planning delay δ in steps.
         seed: random seed.
@@ -50,7 +50,7 @@ def measure(env: str = "warehouse", policy: str = "heuristic", episodes: int = 5
     settings = overrides | ({} if horizon is None else {"horizon": horizon})
     rt_env, params = rtmr.make(env, delay=delay, **settings)
     horizon = int(params.env.horizon)
-    fn = policy_fn(policy, rt_env)
+    fn = policy_fn(policy, rt_env, params)
     act = lambda key, states, obs: fn(jax.random.split(key, episodes), states, obs)  # noqa: E731
     run = jax.jit(lambda key: run_first_episodes(rt_env, act, key, params, episodes, horizon))
     out = jax.device_get(run(jax.random.key(seed)))

@@ -103,14 +103,17 @@ def heuristic_policy(
 
 
 #: The scripted policies by name (``scripted_policy``), for ``rtmr render`` and ``rtmr.agents.measure``.
-SCRIPTED = ("random", "heuristic", "stay")
+SCRIPTED = ("random", "heuristic", "stay", "standin")
 
 
-def scripted_policy(name: str, env) -> Callable[[jax.Array, RealTimeState, jax.Array], jax.Array]:
+def scripted_policy(name: str, env, params=None) -> Callable[[jax.Array, RealTimeState, jax.Array], jax.Array]:
     """The scripted policy ``name`` of ``SCRIPTED`` for the real-time ``env``, as ``(key, state,
     observation) -> action`` for one unbatched environment (``jax.vmap`` it for a batch):
-    ``random`` joint actions, the ``heuristic`` planning agent, or ``stay``, which never moves
-    and never plans (how often a waiting agent is hit: ``rtmr.agents.measure``)."""
+    ``random`` joint actions, the ``heuristic`` planning agent, ``stay``, which never moves
+    and never plans (how often a waiting agent is hit: ``rtmr.agents.measure``), or ``standin``,
+    ``rtmr screen``'s learned-timing stand-in (``rtmr.agents.standins.base_rule``: it moves while
+    waiting, dodges, and drives Glide's point mass too), which reads ``params`` (the wrapper's).
+    """
     from rtmr.core.validation import ConfigError
 
     if name == "random":
@@ -122,4 +125,11 @@ def scripted_policy(name: str, env) -> Callable[[jax.Array, RealTimeState, jax.A
         if stay is None:
             raise ConfigError(f"policy=stay is not allowed on {env.env.name}: it declares no stay_action")
         return lambda key, state, observation: jnp.int32(stay)
+    if name == "standin":
+        from rtmr.agents.standins import base_rule
+
+        if params is None:
+            raise ConfigError("policy=standin needs the environment's params (scripted_policy(name, env, params))")
+        rule = base_rule(env)
+        return lambda key, state, observation: rule(key, state, observation, params.env)
     raise ConfigError(f"policy={name!r} is not allowed: policy must be one of {', '.join(SCRIPTED)}")

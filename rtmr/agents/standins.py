@@ -3,12 +3,21 @@ seconds with no training (``rtmr screen``).
 
 One base rule stands in for a learned policy's own choices (``timing_policy``):
 
-* **when to ask**: at the start, and again when the plan is used up (the agent stands on its last
-  waypoint, or has none) while the goal is out of sight;
-* **how to move**: towards the goal when it is in view, else along the plan; a one-step dodge:
-  where that move would bring the agent within ``dodge`` units of an obstacle's next position
-  (each obstacle assumed to keep its last step's velocity), the safe move nearest to it is taken
-  instead, and if no move is safe, the one that keeps farthest away.
+* **when to ask**: at the start, and again when the plan is used up (the agent is within the
+  body's ``reach`` of its last waypoint, or has none) while the goal is out of sight;
+* **how to move**: towards the goal when it is in view, else along the plan; a dodge: where that
+  control would bring the agent within ``dodge`` units of an obstacle's predicted position (each
+  obstacle assumed to keep its last step's velocity), the safe control nearest to it is taken
+  instead, and if no control is safe, the one that keeps farthest away.
+
+How a control moves the agent is the world's, so the rule reads it from a ``Body``:
+
+* ``GridBody`` (Warehouse, Evade): a control is a 2-unit move; the dodge looks one step ahead;
+  walls are not looked at (the environment refuses such a move);
+* ``GlideBody`` (Glide): a control is an acceleration and Stay brakes; "towards" is the control
+  whose next velocity is nearest full speed at the target; the dodge holds each control for
+  ``GLIDE_LOOKAHEAD`` steps (at the defaults, max_speed / acceleration: the time full braking takes
+  to stop from top speed) and also keeps 1 unit from the walls, which end a Glide episode.
 
 The paper's baselines are this rule with the method's fixed part applied exactly as a trained
 policy's is (``rtmr.train.methods.apply_method``): Freeze stands while waiting, Avoid moves away
@@ -20,6 +29,7 @@ no obstacle is within the threat distance) is the danger of waiting that no timi
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -27,16 +37,21 @@ import jax
 import jax.numpy as jnp
 
 from rtmr.agents.scripted import follow_plan_control
-from rtmr.core.interface import DOWN, LEFT, MOVES, RIGHT, STAY, UP
+from rtmr.core.interface import DOWN, LEFT, MOVES, RIGHT, STAY, UP, observation_parts
+from rtmr.core.validation import ConfigError
 from rtmr.envs.gridworld.observation import GOAL
 
-#: policy(key, state, observation) -> [] int32 joint action, for one unbatched environment.
-Policy = Callable[[jax.Array, Any, Any], jax.Array]
+#: policy(key, state, observation, params) -> [] int32 joint action, for one unbatched environment
+#: (``params`` the environment's traced settings: a point mass's acceleration is one).
+Policy = Callable[[jax.Array, Any, Any, Any], jax.Array]
+#: Steps a Glide dodge holds each control when it looks ahead (``GlideBody.margins``).
+GLIDE_LOOKAHEAD = 4
 
 
 def goal_in_view(observation: Any) -> jax.Array:
     """[] bool: the goal channel of the egocentric image shows the goal."""
-    return jnp.any(observation.base[..., GOAL] > 0)
+    image, _ = observation_parts(observation.base, ())
+    return jnp.any(image[..., GOAL] > 0)
 
 
 def toward(position: jax.Array, target: jax.Array) -> jax.Array:
@@ -60,47 +75,184 @@ def nearest_obstacle(state: Any) -> tuple[jax.Array, jax.Array]:
 
 
 def plan_used_up(state: Any, reach: float = 0.5) -> jax.Array:
-    """[] bool: no plan, or the agent stands on its last waypoint."""
+    """[] bool: no plan, or the agent is within ``reach`` units of its last waypoint."""
     plan = state.plan
     position = state.env_state.agent.astype(jnp.float32)
     last = plan.waypoints[jnp.maximum(plan.count - 1, 0)]
     return plan.is_empty | (jnp.sum((last - position) ** 2) <= reach**2)
 
 
-def dodged(state: Any, preferred: jax.Array, dodge: float) -> jax.Array:
-    """[] int32: ``preferred`` if its next position keeps ``dodge`` units from every obstacle's
-    predicted next position, else the safe move that strays least from it, else the move that keeps
-    farthest from the obstacles. Walls are not looked at (the environment refuses such a move)."""
-    from rtmr.envs.gridworld.env import AGENT_SPEED
+@dataclasses.dataclass(frozen=True)
+class GridBody:
+    """A gridworld's agent (Warehouse, Evade): a control moves it 2 units, walls refuse a move."""
 
-    es = state.env_state
-    positions = es.obstacles.position
-    if positions.shape[0] == 0:
+    contact: float  # centre distance at which an obstacle side-on touches the agent, units
+    corner_contact: float  # the largest centre distance at which the shapes still touch, units
+    reach: float = 0.5  # a waypoint closer than this is reached, units
+
+    @classmethod
+    def of(cls, world: Any) -> GridBody:
+        from rtmr.envs.gridworld.geometry import AGENT_HALF
+
+        box = getattr(world, "obstacle_kind", "box") == "box"
+        corner = (2.0**0.5 * (AGENT_HALF + world.obstacle_size) if box
+                  else 2.0**0.5 * AGENT_HALF + world.obstacle_size)
+        return cls(contact=float(AGENT_HALF + world.obstacle_size), corner_contact=float(corner))
+
+    def obstacle_speed(self, params: Any) -> float:
+        """Units per step an obstacle moves at most: 1 in both gridworlds (robots and blobs)."""
+        del params
+        return 1.0
+
+    def toward(self, state: Any, target: jax.Array, params: Any) -> jax.Array:
+        del params
+        return toward(state.env_state.agent, target)
+
+    def follow(self, state: Any, params: Any) -> jax.Array:
+        del params
+        return follow_plan_control(state.plan, state.env_state.agent, self.reach)
+
+    def margins(self, state: Any, params: Any, dodge: float) -> jax.Array:
+        """[5] float32: per control, the clearance of its next position from every obstacle's
+        predicted next position, less ``dodge`` (>= 0: safe)."""
+        from rtmr.envs.gridworld.env import AGENT_SPEED
+
+        del params
+        es = state.env_state
+        predicted = (2 * es.obstacles.position - es.previous_obstacles).astype(jnp.float32)  # [K, 2]
+        nxt = (es.agent + AGENT_SPEED * MOVES).astype(jnp.float32)  # [5, 2]
+        clearance = jnp.min(jnp.linalg.norm(nxt[:, None, :] - predicted[None], axis=-1), axis=-1)  # [5]
+        return clearance - dodge
+
+
+@dataclasses.dataclass(frozen=True)
+class GlideBody:
+    """Glide's point mass: a control is an acceleration (Stay brakes), walls end the episode."""
+
+    arena: Any  # rtmr.envs.glide.types.Arena
+    lookahead: int = GLIDE_LOOKAHEAD
+
+    @property
+    def contact(self) -> float:
+        return float(self.arena.agent_radius + self.arena.obstacle_radius)
+
+    @property
+    def corner_contact(self) -> float:  # disks touch at one distance, whatever the bearing
+        return self.contact
+
+    @property
+    def reach(self) -> float:  # within its own radius of a waypoint
+        return float(self.arena.agent_radius)
+
+    def obstacle_speed(self, params: Any) -> jax.Array:
+        return params.obstacle_speed
+
+    def _velocities(self, state: Any, params: Any) -> jax.Array:
+        """[5, 2] the agent's velocity after one step of each control."""
+        from rtmr.envs.glide import dynamics
+
+        v = state.env_state.velocity
+        deltas = jax.vmap(lambda a: dynamics.control_delta(a, v, params.acceleration))(jnp.arange(5))
+        return dynamics.limit_speed(v + deltas, params.max_speed)
+
+    def toward(self, state: Any, target: jax.Array, params: Any) -> jax.Array:
+        """The control whose next velocity is nearest full speed straight at ``target`` (Stay,
+        braking, when the agent is within ``reach`` of it)."""
+        offset = target - state.env_state.agent
+        distance = jnp.linalg.norm(offset)
+        want = params.max_speed * offset / jnp.maximum(distance, 1e-6)
+        want = jnp.where(distance <= self.reach, jnp.zeros(2), want)
+        return jnp.argmin(jnp.sum((self._velocities(state, params) - want) ** 2, axis=-1)).astype(jnp.int32)
+
+    def follow(self, state: Any, params: Any) -> jax.Array:
+        """``toward`` the first waypoint after the one nearest the agent that lies beyond
+        ``reach`` (a carrot: MPPI's waypoints are one step apart, closer than ``reach`` at low
+        speed), else the last; Stay, braking, without a plan."""
+        plan, position = state.plan, state.env_state.agent
+        index = jnp.arange(plan.capacity)
+        valid = index < plan.count
+        d = jnp.sum((plan.waypoints - position) ** 2, axis=-1)
+        nearest = jnp.argmin(jnp.where(valid, d, jnp.inf))
+        ahead = valid & (index > nearest) & (d > self.reach**2)
+        target = plan.waypoints[jnp.where(jnp.any(ahead), jnp.argmax(ahead), jnp.maximum(plan.count - 1, 0))]
+        return jnp.where(plan.count == 0, STAY, self.toward(state, target, params)).astype(jnp.int32)
+
+    def margins(self, state: Any, params: Any, dodge: float) -> jax.Array:
+        """[5] float32: per control held ``lookahead`` steps, the least over those steps of the
+        agent's clearance from every disk's predicted centre less ``dodge``, and of its clearance
+        from the walls less 1 unit (>= 0: safe)."""
+        from rtmr.envs.glide import dynamics
+
+        es = state.env_state
+        low, high = self.arena.free_box(self.arena.agent_radius)
+        disk_velocity = es.obstacles.position - es.previous_obstacles  # [K, 2]
+
+        def hold(action):
+            def step(carry, k):
+                x, v = carry
+                x, v = dynamics.glide(x, v, dynamics.control_delta(action, v, params.acceleration), params.max_speed)
+                disks = es.obstacles.position + k * disk_velocity
+                gap = jnp.min(jnp.linalg.norm(disks - x, axis=-1), initial=jnp.inf) - dodge
+                wall = jnp.min(jnp.concatenate([x - low, high - x])) - 1.0
+                return (x, v), jnp.minimum(gap, wall)
+
+            steps = jnp.arange(1, self.lookahead + 1, dtype=jnp.float32)
+            _, margins = jax.lax.scan(step, (es.agent, es.velocity), steps)
+            return jnp.min(margins)
+
+        return jax.vmap(hold)(jnp.arange(5))
+
+
+def body_for(env: Any) -> GridBody | GlideBody:
+    """The ``Body`` of the real-time ``env``'s world; a ``ConfigError`` for a world the stand-ins
+    cannot move (they read its state: the agent, the obstacles, the plan)."""
+    from rtmr.envs.glide import Glide
+    from rtmr.envs.gridworld.env import GridWorld
+
+    world = env.env
+    if isinstance(world, GridWorld):
+        return GridBody.of(world)
+    if isinstance(world, Glide):
+        return GlideBody(world.arena)
+    raise ConfigError(f"{type(world).__name__} has no stand-in: the stand-ins read the state of a gridworld "
+                      "(Warehouse, Evade) or of Glide")
+
+
+def dodged(state: Any, preferred: jax.Array, dodge: float, body: Any, params: Any) -> jax.Array:
+    """[] int32: ``preferred`` if it keeps ``dodge`` units from every obstacle's predicted
+    position (``body.margins``), else the safe control that strays least from it, else the control
+    that keeps farthest from the obstacles."""
+    if state.env_state.obstacles.position.shape[0] == 0:
         return preferred
-    predicted = (2 * positions - es.previous_obstacles).astype(jnp.float32)  # [K, 2]
-    nxt = (es.agent + AGENT_SPEED * MOVES).astype(jnp.float32)  # [5, 2]
-    clearance = jnp.min(jnp.linalg.norm(nxt[:, None, :] - predicted[None], axis=-1), axis=-1)  # [5]
-    safe = clearance >= dodge
+    margins = body.margins(state, params, dodge)
+    safe = margins >= 0
     want = MOVES[preferred].astype(jnp.float32)
     agreement = jnp.sum(MOVES.astype(jnp.float32) * want, axis=-1) - 0.5 * (jnp.arange(5) == STAY)
     choice = jnp.argmax(jnp.where(safe, agreement, -jnp.inf))
     return jnp.where(safe[preferred], preferred,
-                     jnp.where(jnp.any(safe), choice, jnp.argmax(clearance))).astype(jnp.int32)
+                     jnp.where(jnp.any(safe), choice, jnp.argmax(margins))).astype(jnp.int32)
 
 
-def timing_policy(n_control: int, dodge: float) -> Policy:
+def timing_policy(n_control: int, dodge: float, body: Any) -> Policy:
     """The base rule (module docstring): asks when the plan is used up and the goal unseen,
-    chases a seen goal, follows the plan, dodges obstacles (``dodged``, ``dodge`` units)."""
+    chases a seen goal, follows the plan, dodges obstacles (``dodged``, ``dodge`` units), each
+    move as ``body`` makes it."""
 
-    def act(key: jax.Array, state: Any, observation: Any) -> jax.Array:
+    def act(key: jax.Array, state: Any, observation: Any, params: Any) -> jax.Array:
         del key
-        es = state.env_state
         seen = goal_in_view(observation)
-        request = (state.wait == 0) & plan_used_up(state) & ~seen
-        control = jnp.where(seen, toward(es.agent, es.goal.position), follow_plan_control(state.plan, es.agent))
-        return (dodged(state, control, dodge) + n_control * request).astype(jnp.int32)
+        request = (state.wait == 0) & plan_used_up(state, body.reach) & ~seen
+        control = jnp.where(seen, body.toward(state, state.env_state.goal.position, params), body.follow(state, params))
+        return (dodged(state, control, dodge, body, params) + n_control * request).astype(jnp.int32)
 
     return act
+
+
+def base_rule(env: Any) -> Policy:
+    """The base rule for the real-time ``env`` (``timing_policy`` with its world's ``body_for``),
+    dodging at one unit beyond the largest centre distance at which the shapes still touch."""
+    body = body_for(env)
+    return timing_policy(env.n_control, dodge=body.corner_contact + 1.0, body=body)
 
 
 def with_method(base: Policy, method: str, env: Any) -> Policy:
@@ -108,29 +260,38 @@ def with_method(base: Policy, method: str, env: Any) -> Policy:
     from rtmr.train.methods import apply_method, check_method
 
     check_method(method, env)
-    return lambda key, state, observation: apply_method(method, env, state, observation, base(key, state, observation))
+    return lambda key, state, observation, params: apply_method(method, env, state, observation,
+                                                                base(key, state, observation, params))
 
 
 def one_plan(base: Policy, n_control: int) -> Policy:
     """``base`` that never asks again once a plan has been asked for."""
 
-    def act(key: jax.Array, state: Any, observation: Any) -> jax.Array:
-        action = base(key, state, observation)
+    def act(key: jax.Array, state: Any, observation: Any, params: Any) -> jax.Array:
+        action = base(key, state, observation, params)
         asked = (state.wait > 0) | ~state.plan.is_empty
         return jnp.where(asked, action % n_control, action).astype(jnp.int32)
 
     return act
 
 
-def safe_freeze(base: Policy, env: Any, threat: float) -> Policy:
-    """Freeze that asks only while no obstacle is within ``threat`` units (and stands while
-    waiting): how often waiting is hit when it is done as safely as a timing rule can."""
+def threat_distance(body: Any, delay: int, params: Any) -> Any:
+    """The distance within which an obstacle can reach the agent while a plan of δ = ``delay``
+    steps is computed: δ × the obstacles' top speed + side-on contact, units."""
+    return delay * body.obstacle_speed(params) + body.contact
+
+
+def safe_freeze(base: Policy, env: Any, body: Any, delay: int) -> Policy:
+    """Freeze that asks only while no obstacle is within the threat distance
+    (``threat_distance``; and stands while waiting): how often waiting is hit when it is done as
+    safely as a timing rule can."""
     freeze = with_method(base, "freeze", env)
     n_control = env.n_control
 
-    def act(key: jax.Array, state: Any, observation: Any) -> jax.Array:
-        action = freeze(key, state, observation)
+    def act(key: jax.Array, state: Any, observation: Any, params: Any) -> jax.Array:
+        action = freeze(key, state, observation, params)
         distance, _ = nearest_obstacle(state)
+        threat = threat_distance(body, delay, params)
         asks = action >= n_control
         return jnp.where(asks & (distance < threat), action % n_control, action).astype(jnp.int32)
 

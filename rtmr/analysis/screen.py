@@ -21,8 +21,6 @@ import tyro
 
 from rtmr.core.validation import ConfigError, check_int
 
-#: Obstacles of both gridworlds move at most 1 unit per step (robots and blob bursts alike).
-OBSTACLE_SPEED = 1.0
 #: The rows of the screen, in order.
 STANDINS = ("freeze", "avoid", "fixed-clock-10", "fixed-clock-20", "fixed-clock-40", "fixed-clock-80", "timing",
             "one-plan", "safe-freeze", "no-obstacles")
@@ -30,36 +28,18 @@ LABELS = {"freeze": "Freeze (stand-in)", "avoid": "Avoid (stand-in)", "timing": 
           "one-plan": "one plan only", "safe-freeze": "Freeze, asks only when safe", "no-obstacles": "no obstacles"}
 
 
-def contact(world: Any) -> float:
-    """Centre distance at which an obstacle side-on touches the agent, units (the threat distance's
-    contact: δ × speed + this)."""
-    from rtmr.envs.gridworld.geometry import AGENT_HALF
-
-    return float(AGENT_HALF + world.obstacle_size)
-
-
-def corner_contact(world: Any) -> float:
-    """The largest centre distance at which an obstacle can still touch the agent's square: at its
-    corner (a box obstacle's corner too). The dodge keeps one unit beyond it."""
-    from rtmr.envs.gridworld.geometry import AGENT_HALF
-
-    box = getattr(world, "obstacle_kind", "box") == "box"
-    return float(np.sqrt(2.0) * (AGENT_HALF + world.obstacle_size) if box
-                 else np.sqrt(2.0) * AGENT_HALF + world.obstacle_size)
-
-
 def standin(name: str, env: Any, delay: int):
-    """The stand-in policy ``name`` of ``STANDINS`` for the real-time ``env``."""
+    """The stand-in policy ``name`` of ``STANDINS`` for the real-time ``env`` (its world's
+    ``standins.body_for``): policy(key, state, observation, params)."""
     from rtmr.agents import standins
 
-    world = env.env
-    base = standins.timing_policy(env.n_control, dodge=corner_contact(world) + 1.0)
+    base = standins.base_rule(env)
     if name in ("timing", "no-obstacles"):
         return base
     if name == "one-plan":
         return standins.one_plan(base, env.n_control)
     if name == "safe-freeze":
-        return standins.safe_freeze(base, env, threat=delay * OBSTACLE_SPEED + contact(world))
+        return standins.safe_freeze(base, env, standins.body_for(env), delay)
     return standins.with_method(base, name, env)
 
 
@@ -128,15 +108,15 @@ def _run_jobs(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, del
         names = list(dict.fromkeys(n for i in members for n in worlds[i][1]))
         policies = [standin(n, env, delay) for n in names]
 
-        def one(index, key, state, observation, policies=policies):
-            return jax.lax.switch(index, policies, key, state, observation)
+        def one(index, key, state, observation, params, policies=policies):
+            return jax.lax.switch(index, policies, key, state, observation, params)
 
         def trace(keys, states, observations, actions, transition):
             return {"goal_in_view": jax.vmap(goal_in_view)(observations)}
 
         @jax.jit
         def rollout(index, ids, params, env=env, one=one, steps=steps):
-            act = lambda k, s, o: jax.vmap(one, in_axes=(None, 0, 0, 0))(index, k, s, o)  # noqa: E731
+            act = lambda k, s, o: jax.vmap(one, in_axes=(None, 0, 0, 0, None))(index, k, s, o, params.env)  # noqa: E731
             return run_episodes(env, act, params, episode_keys(jax.random.key(EVAL_SEED), ids), steps, trace)
 
         for i in members:
@@ -211,7 +191,7 @@ def screen(
     training.
 
     Args:
-        env: a registered gridworld (Warehouse or Evade, any version).
+        env: a registered world the stand-ins can move: Warehouse, Evade (any version) or Glide.
         options: further ``rtmr.make`` settings as NAME=VALUE, e.g. view_size=10 robot_routes=floor.
         grid: settings to vary, NAME=V1,V2,...: every combination is screened (over ``options``),
             e.g. ``--grid view_size=8,16 robot_routes=lanes,floor``; worlds that differ only in
@@ -232,7 +212,7 @@ def screen(
     from rich.console import Console
 
     import rtmr
-    from rtmr.envs.gridworld.env import GridWorld
+    from rtmr.agents.standins import body_for
     from rtmr.results.report import markdown
     from rtmr.train.config import parse_options
     from rtmr.train.methods import method_label, parse_method
@@ -247,8 +227,10 @@ def screen(
     name = rtmr.registry.canonical(env)
     for cell in cells:  # refuses an unknown setting before anything runs
         probe, _ = rtmr.make(name, delay=delay, **settings, **cell)
-        if not isinstance(probe.env, GridWorld):
-            raise ConfigError(f"env={env!r} is not allowed: the stand-ins read a gridworld's state (Warehouse, Evade)")
+        try:
+            body_for(probe)
+        except ConfigError as error:
+            raise ConfigError(f"env={env!r} is not allowed: {error}") from None
     names = list(STANDINS) if standins == "all" else [s.strip() for s in standins.split(",")]
     for s in names:
         if s not in STANDINS and not s.startswith("fixed-clock-"):

@@ -40,8 +40,9 @@ def render(
     """Render one episode of a policy: a GIF of every step, or with a ``.png`` out its last frame.
 
     Args:
-        env: environment name (warehouse, evade; any registered gridworld).
-        policy: random, heuristic or stay (``rtmr.agents.scripted``; ignored when a checkpoint is given).
+        env: environment name (warehouse, evade, glide, ...).
+        policy: random, heuristic, stay or standin (``rtmr.agents.scripted``; ignored when a checkpoint
+            is given); on Glide, standin is the one that drives the point mass to its goal.
         out: output file, ``.gif`` for the episode, ``.png`` for one frame (the last one drawn).
         seed: random seed of the episode.
         delay: planning delay δ in steps.
@@ -72,7 +73,7 @@ def render(
         from rtmr.train.config import parse_options
 
         rt_env, params = rtmr.make(env, delay=delay, **parse_options(list(options)))
-        fn = scripted_policy(policy, rt_env)
+        fn = scripted_policy(policy, rt_env, params)
     name = "checkpoint" if checkpoint is not None else policy
     title = f"{rt_env.env.name} / {name}"
     history = record_episode(rt_env, params, fn, jax.random.key(seed), steps)

@@ -20,7 +20,7 @@ def test_the_dodge_keeps_a_move_that_is_safe_and_leaves_one_that_is_not():
     near = far.at[0].set(jnp.array([46, 40], jnp.int32))  # 6 units to the right, standing still
     for obstacles, want in ((far, RIGHT), (near, None)):
         moved = es.replace(agent=agent, obstacles=es.obstacles.replace(position=obstacles), previous_obstacles=obstacles)
-        got = int(standins.dodged(state.replace(env_state=moved), jnp.int32(RIGHT), dodge=5.0))
+        got = int(standins.dodged(state.replace(env_state=moved), jnp.int32(RIGHT), 5.0, standins.body_for(env), params))
         if want is not None:
             assert got == want
         else:  # right would end 4 units from it: the safe move that strays least, a perpendicular one
@@ -49,7 +49,7 @@ def test_the_command_prints_a_table_and_refuses_what_it_cannot_screen(capsys):
     assert printed["standins"] == as_json and printed["env"] == "Warehouse-v2" and printed["delay"] == 20
     with pytest.raises(ConfigError, match="standins='sometimes'"):
         screen(env="Warehouse-v2", episodes=4, standins="sometimes")
-    with pytest.raises(ConfigError, match="gridworld"):
+    with pytest.raises(ConfigError, match="ToyMaze has no stand-in"):
         screen(env="ToyMaze-v0", episodes=4)
     with pytest.raises(ConfigError, match="no setting bogus"):
         screen(env="Warehouse-v2", episodes=4, options=("bogus=1",))
@@ -84,3 +84,42 @@ def test_a_grid_is_every_combination_and_refuses_a_setting_given_twice(capsys):
     assert [w["options"] for w in got] == [{"obstacle_clearance": 4.0}, {"obstacle_clearance": 30.0}]
     assert "| obstacle_clearance=4.0 | Freeze (stand-in) |" in text and "| obstacle_clearance=30.0 | no obstacles |" in text
     assert all(w["standins"]["no-obstacles"]["collision"] == 0.0 for w in got)
+
+
+def _glide_state(agent, velocity, disk):
+    """A Glide-v0 real-time state with the agent at ``agent`` moving at ``velocity`` and one
+    standing disk at ``disk``, every other disk far off in a corner."""
+    env, params = rtmr.make("Glide-v0", delay=20, num_obstacles=2)
+    state = env.reset(jax.random.key(0), params).state
+    es = state.env_state
+    disks = jnp.array([disk, [150.0, 150.0]], jnp.float32)
+    moved = es.replace(agent=jnp.array(agent, jnp.float32), velocity=jnp.array(velocity, jnp.float32),
+                       obstacles=es.obstacles.replace(position=disks), previous_obstacles=disks)
+    return env, params, state.replace(env_state=moved)
+
+
+def test_a_point_mass_dodge_looks_ahead_at_its_inertia_and_at_the_walls():
+    from rtmr.core.interface import LEFT, STAY
+
+    body_of = standins.body_for
+    # moving right at top speed, a disk 30 units ahead: holding Right stays clear
+    env, params, state = _glide_state([60.0, 80.0], [2.0, 0.0], [90.0, 80.0])
+    body = body_of(env)
+    assert body.contact == 8.0 and body.corner_contact == 8.0
+    assert int(standins.dodged(state, jnp.int32(RIGHT), 9.0, body, params.env)) == RIGHT
+    # 14 units ahead: Right and Up still glide into it within the look-ahead; braking (Stay) stops
+    # 3 units on, 11 from the disk, and it agrees with Right more than Left does
+    env, params, state = _glide_state([60.0, 80.0], [2.0, 0.0], [74.0, 80.0])
+    margins = body.margins(state, params.env, 9.0)
+    assert bool(margins[RIGHT] < 0) and bool(margins[UP] < 0) and bool(margins[STAY] >= 0)
+    assert int(standins.dodged(state, jnp.int32(RIGHT), 9.0, body, params.env)) == STAY
+    # the right wall 6 units away and nothing near: the walls end a Glide episode, so Right is unsafe
+    env, params, state = _glide_state([150.0, 80.0], [2.0, 0.0], [20.0, 20.0])
+    assert int(standins.dodged(state, jnp.int32(RIGHT), 9.0, body, params.env)) in (STAY, LEFT)
+
+
+def test_glide_is_screened_and_its_rule_reaches_the_goal_with_no_disks():
+    out = run_standins(["freeze", "no-obstacles"], "Glide-v0", {}, 20, 4)
+    for r in out.values():
+        assert r["success"] + r["collision"] + r["timeout"] == pytest.approx(1.0)
+    assert out["no-obstacles"]["success"] == 1.0 and out["no-obstacles"]["plans"] >= 1.0

@@ -103,3 +103,13 @@ def test_a_glide_frame_shows_its_world_and_an_episode_makes_a_gif(tmp_path):
     commands.render(env="glide", policy="random", out=str(out), steps=2)
     with Image.open(out) as im:
         assert im.n_frames == 3 and im.size[0] > 480
+
+
+def test_the_standin_policy_drives_the_point_mass_to_its_goal(capsys):
+    env, params = rtmr.make("Glide-v0", delay=10, num_obstacles=0)
+    with pytest.raises(ConfigError, match="policy=standin needs the environment's params"):
+        scripted_policy("standin", env)
+    history = record_episode(env, params, scripted_policy("standin", env, params), jax.random.key(4), steps=500)
+    last = history[-1][0].env_state
+    assert float(last.success) == 1.0 and len(history) - 1 < 500  # reached, not timed out
+    assert int(history[-1][0].plans_requested) >= 1
