@@ -1,8 +1,8 @@
 """The grid screen of #31 item 3: every world of the grid written in README.md ("The grid screen and
-its criterion"), measured by scripted stand-ins, judged by the shortlist rule written there before
-any of them ran, and ordered for training.
+its criterion"; Glide's in ../glide/README.md), measured by scripted stand-ins, judged by the
+shortlist rule written there before any of them ran, and ordered for training.
 
-    python docs/results/worlds/grid_screen.py warehouse   # or evade; [--episodes 1024]
+    python docs/results/worlds/grid_screen.py warehouse   # or evade, glide; [--episodes 1024]
 
 Writes ``grid/<env>.json`` (every world's stand-in metrics; saved after each compiled group, so an
 interrupted screen resumes where it stopped) and ``grid/<env>.md`` (every candidate, each part of
@@ -27,6 +27,8 @@ GRIDS = {
                                    "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
     "evade": ("Evade-v2", {"view_size": [8, 10, 12, 16, 24], "obstacle_clearance": [16.0, 12.0, 8.0],
                            "start_distance": [48.0, 96.0]}),
+    # written in ../glide/README.md, before the screen
+    "glide": ("Glide-v0", {"view_size": [32, 16], "num_obstacles": [10, 16, 20], "obstacle_clearance": [16.0, 8.0]}),
 }
 
 #: The shortlist rule (README.md), in percent and plans: each training threshold moved by the
@@ -38,6 +40,10 @@ RULES = {
     "evade": {"min_plans": 2.0, "freeze_collision": 29.6, "freeze_success": 71.1, "avoid_minus_freeze": -4.7,
               "fixed_success": (74.7, 95.7), "timeout": 10.0,
               "anchor": {"freeze_collision": (12.2, 25.6), "fixed_success": (-2.3, 89.6)}},
+    # no trained Glide run measures a bias: the training criterion's thresholds as they are
+    "glide": {"min_plans": 2.0, "freeze_collision": 20.0, "freeze_success": 80.0, "avoid_minus_freeze": 0.0,
+              "fixed_success": (80.0, 95.0), "timeout": 10.0,
+              "anchor": {"freeze_collision": (0.0, 32.0), "fixed_success": (0.0, 90.3)}},
 }
 
 
@@ -116,8 +122,9 @@ def render(family: str, saved: dict) -> str:
     header = ["world", "fewest plans (no obstacles)", "Freeze: success / collision (while waiting) % / plans",
               "Avoid", "Fixed (20)", "worst time-out %", "parts (struck: fails)", "distance"]
     intro = (f"{env}, δ = {saved['delay']}, {saved['episodes']} protocol episodes per stand-in, no training "
-             f"(`python docs/results/worlds/grid_screen.py {family}`); the rule and the order: README.md, "
-             "\"The grid screen and its criterion\". Shortlist in training order: "
+             f"(`python docs/results/worlds/grid_screen.py {family}`); the rule and the order: "
+             + ("../glide/README.md" if family == "glide" else "README.md, \"The grid screen and its criterion\"")
+             + ". Shortlist in training order: "
              + ("; ".join(f"{i + 1}. `{o}` ({d:.1f})" for i, (d, _, o) in enumerate(sorted(short))) or "none") + ".")
     return markdown(header, rows, [False] + [True] * 5 + [False, True], intro=intro)
 
