@@ -141,7 +141,7 @@ def analyze_runs(
             behaviour.write_table(path, table)
             files.append(path)
         all_records.append(records)
-        walls.append(env.env.walls)
+        walls.append(behaviour.wall_grid(env.env))
 
     summaries = [behaviour.summarise_behaviour(r) for r in all_records]
     markdown = behaviour.markdown_table(summaries)

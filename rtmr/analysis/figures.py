@@ -189,7 +189,7 @@ def plot_timeout_map(records: Sequence[Behaviour], walls: Sequence[np.ndarray], 
     agent's position per run (log colour; a stalled agent is a hot spot), walls in grey.
 
     Args:
-        walls: per record, the env's [H_cells, W_cells] bool wall grid (``GridWorld.walls``).
+        walls: per record, the world's [H_cells, W_cells] bool wall grid (``records.wall_grid``).
     """
     plt = _pyplot()
     from matplotlib.colors import LogNorm

@@ -26,7 +26,8 @@ field                  meaning
 ``goal_moved``         how far the goal has moved since the state the current plan was computed
                        from (the state at its request), world units (NaN: no plan)
 ``plan_blocked``       fraction of the plan's remaining waypoints (from the one nearest the agent
-                       on) where the agent's square would now overlap an obstacle (NaN: no plan)
+                       on) where the agent would now touch an obstacle (NaN: no plan): its square
+                       overlapping one in a gridworld, its disk within contact of one in Glide
 ``obstacle_distance``  agent centre to the nearest obstacle centre, world units
 ``goal_in_view``       the goal shows in the observation's goal channel
 ``agent_x/y``,         positions at s_t, world units
@@ -36,7 +37,8 @@ field                  meaning
 
 The per-episode table holds the wrapper's own counters (``plans_requested``, ``plans_delivered``,
 ``plans_discarded``) and the outcome; ``check_counters`` verifies the step rows against them.
-Only the gridworlds (Warehouse, Evade) are analysed: the fields need an agent, a goal and obstacles.
+The gridworlds (Warehouse, Evade) and Glide are analysed (``waypoints_blocked`` and ``wall_grid``
+say how each touches and where its walls are); any other world is refused.
 """
 
 from __future__ import annotations
@@ -55,12 +57,12 @@ from rtmr.core.interface import STAY
 from rtmr.core.validation import ConfigError
 from rtmr.core.vector import in_chunks
 from rtmr.envs.gridworld.env import GridWorld
-from rtmr.envs.gridworld.observation import GOAL
 
 OUTCOMES = ("success", "collision", "timeout")
 #: Step fields written with integer format; the rest are floats (rounded to 4 significant digits).
+#: (Positions are written as integers where they are integers, the gridworlds', and as floats in Glide.)
 _INTEGER_FIELDS = ("episode", "t", "control", "request", "policy_request", "wait", "plan_age", "has_plan", "discard",
-                   "deliver", "goal_in_view", "agent_x", "agent_y", "goal_x", "goal_y")
+                   "deliver", "goal_in_view")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,16 +97,49 @@ def point_polyline_distance(point: jax.Array, waypoints: jax.Array, count: jax.A
     return jnp.where(count > 0, d, jnp.nan)
 
 
-def plan_blocked_fraction(world: GridWorld, agent: jax.Array, waypoints: jax.Array, count: jax.Array,
+def analysable(world: Any) -> None:
+    """Refuse (``ConfigError``) a world whose touching and walls ``waypoints_blocked`` and
+    ``wall_grid`` do not know."""
+    from rtmr.envs.glide import Glide
+
+    if not isinstance(world, (GridWorld, Glide)):
+        raise ConfigError(f"env={world.name!r} is not allowed: analysis needs a gridworld (Warehouse, Evade) or Glide")
+
+
+def waypoints_blocked(world: Any, points: jax.Array, obstacles: jax.Array) -> jax.Array:
+    """[K] bool: the agent at each of ``points`` [K, 2] would touch an obstacle at ``obstacles``
+    [M, 2]: a gridworld's square overlap (``GridWorld.hits``, waypoints rounded to the lattice),
+    Glide's disks within ``agent_radius + obstacle_radius``."""
+    if isinstance(world, GridWorld):
+        return jax.vmap(lambda c: jnp.any(world.hits(c, obstacles)))(jnp.round(points).astype(jnp.int32))
+    contact = world.arena.agent_radius + world.arena.obstacle_radius
+    gaps = jnp.linalg.norm(points[:, None, :] - obstacles[None].astype(jnp.float32), axis=-1)  # [K, M]
+    return jnp.any(gaps < contact, axis=-1)
+
+
+def wall_grid(world: Any) -> np.ndarray:
+    """[H_cells, W_cells] bool, the world's walls on cells of ``CELL`` units (the time-out map's
+    background): ``GridWorld.walls``; for Glide its border band."""
+    from rtmr.envs.gridworld.geometry import CELL
+
+    if isinstance(world, GridWorld):
+        return np.asarray(world.walls)
+    n, band = int(round(world.arena.size / CELL)), max(int(round(world.arena.wall / CELL)), 1)
+    grid = np.zeros((n, n), bool)
+    grid[:band], grid[-band:], grid[:, :band], grid[:, -band:] = True, True, True, True
+    return grid
+
+
+def plan_blocked_fraction(world: Any, agent: jax.Array, waypoints: jax.Array, count: jax.Array,
                           obstacles: jax.Array) -> jax.Array:
     """Fraction of the plan's remaining waypoints (index >= that of the waypoint nearest ``agent``)
-    where the agent's square would overlap an obstacle at ``obstacles`` [K, 2]; NaN for no plan."""
+    where the agent would touch an obstacle at ``obstacles`` [K, 2] (``waypoints_blocked``); NaN
+    for no plan."""
     idx = jnp.arange(waypoints.shape[0])
     valid = idx < count
     d = jnp.where(valid, jnp.linalg.norm(waypoints - agent.astype(jnp.float32), axis=-1), jnp.inf)
     remaining = valid & (idx >= jnp.argmin(d))
-    cells = jnp.round(waypoints).astype(jnp.int32)
-    blocked = jax.vmap(lambda c: jnp.any(world.hits(c, obstacles)))(cells)
+    blocked = waypoints_blocked(world, waypoints, obstacles)
     n = jnp.sum(remaining)
     return jnp.where(n > 0, jnp.sum(blocked & remaining) / jnp.maximum(n, 1), jnp.nan)
 
@@ -114,16 +149,16 @@ def make_trace(env: Any, loaded: Any, deterministic: bool):
     goal's movement, which needs the request history and is added by ``derive``).
 
     Args:
-        env: the real-time environment (a gridworld inside).
+        env: the real-time environment (a gridworld or Glide inside: ``analysable``).
         loaded: the policy and its method (``rtmr.train.checkpoint.LoadedPolicy``).
         deterministic: as the rollout's ``make_act``.
     """
+    from rtmr.agents.standins import goal_in_view
     from rtmr.train.methods import learned_components
 
     policy_apply, method = loaded.policy_apply, loaded.method
     world = env.env
-    if not isinstance(world, GridWorld):
-        raise ConfigError(f"env={env.name!r} is not allowed: analysis needs a gridworld (Warehouse, Evade)")
+    analysable(world)
     n_control = env.n_control
 
     def one(state, observation):
@@ -134,7 +169,7 @@ def make_trace(env: Any, loaded: Any, deterministic: bool):
             "plan_distance": point_polyline_distance(es.agent, plan.waypoints, plan.count),
             "plan_blocked": plan_blocked_fraction(world, es.agent, plan.waypoints, plan.count, obstacles),
             "obstacle_distance": jnp.min(jnp.linalg.norm((obstacles - es.agent).astype(jnp.float32), axis=-1)),
-            "goal_in_view": jnp.any(observation.base[..., GOAL] > 0),
+            "goal_in_view": goal_in_view(observation),
         }
 
     def trace(keys, states, observations, actions, transition):

@@ -109,6 +109,37 @@ def test_blocked_fraction_counts_only_the_remaining_waypoints():
     assert np.isnan(float(empty))
 
 
+def test_glide_counts_a_waypoint_blocked_within_disk_contact_and_draws_its_border_as_walls():
+    env, _ = rtmr.make("Glide-v0", delay=2)
+    world = env.env
+    points = jnp.array([[50.0, 50.0], [57.9, 50.0], [58.1, 50.0], [50.0, 42.5]], jnp.float32)
+    disk = jnp.array([[50.0, 50.0]], jnp.float32)
+    # contact is agent_radius 2 + obstacle_radius 6 = 8 units, whatever the bearing
+    assert behaviour.waypoints_blocked(world, points, disk).tolist() == [True, True, False, True]
+    walls = behaviour.wall_grid(world)
+    assert walls.shape == (80, 80) and walls[0].all() and walls[:, -1].all() and not walls[1:-1, 1:-1].any()
+    from rtmr.core.validation import ConfigError
+
+    with pytest.raises(ConfigError, match="analysis needs a gridworld .* or Glide"):
+        behaviour.analysable(rtmr.make("ToyMaze-v0", delay=2)[0].env)
+
+
+@pytest.mark.slow
+def test_a_glide_run_is_analysed_with_float_positions(tmp_path):
+    run = tmp_path / "glide"
+    trained = rtmr_cli("train", "--env", "glide", "--preset", "smoke", "--out", str(run), "--no-progress",
+                       "--no-tensorboard")
+    assert trained.returncode == 0, trained.stderr[-3000:]
+    out = tmp_path / "out"
+    result = rtmr_cli("analyze", str(run), "--episodes", "4", "--batch", "4", "--out", str(out), "--timelines", "1")
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())[0]
+    assert all(summary["counters_agree"].values()) and summary["env"] == "Glide-v0"
+    steps = behaviour.read_table(next(out.glob("steps-*.csv.gz")))
+    assert not np.allclose(steps["agent_x"], np.round(steps["agent_x"]))  # a point mass: not on a lattice
+    assert (out / "timeouts.png").exists()
+
+
 # --- on the smoke run -----------------------------------------------------------------------
 
 
