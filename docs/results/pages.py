@@ -23,7 +23,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = "docs/results/runs.csv"
-V0, V1, V2 = "--env Warehouse-v0 --options '{}'", "--env Warehouse-v1 --options '{}'", "--env Warehouse-v2 --options '{}'"
+V0, V1 = "--env Warehouse-v0 --options '{}'", "--env Warehouse-v1 --options '{}'"
+#: v2 pages name the preset's own training: the delays study added v2 runs of another curriculum
+V2 = "--env Warehouse-v2 --options '{}' --training '{}'"
 E2 = "--env Evade-v2 --options '{}'"
 MEDIUM = "--preset medium"
 FLOOR = '"robot_routes": "floor"'
@@ -122,6 +124,7 @@ SCRIPTS = {
     "docs/results/rewards/rule2.md": ("docs/results/rewards/rule2.py", "rule2"),
     "docs/results/status.md": ("docs/results/status.py", "status"),
     "docs/results/navix/table.md": ("docs/results/navix/run.py", "table"),
+    "docs/results/delays/table.md": ("docs/results/delays/robustness.py", "table"),
 }
 
 #: Pages that cannot be made from docs/results/runs.csv, and why.

@@ -24,7 +24,7 @@ def status(path: str) -> str:
     columns: list[list[str]] = []
     counts = []
     for env in WORLDS:
-        rows = one(df, Selection.parse(env, "{}", "medium", "all", None, "20", 2048), path)
+        rows = one(df, Selection.parse(env, "{}", "medium", "all", None, "20", 2048, training="{}"), path)
         seeds = by_seed(rows)
         counts.append(len(seeds["full"]))
         ours, diffs, paper = [], [], []

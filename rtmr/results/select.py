@@ -178,7 +178,7 @@ class Selection:
             mask &= df["seed"].isin(self.seeds)
         for method, seeds in self.method_seeds:
             mask &= (df["method"] != method) | df["seed"].isin(seeds)
-        return df[mask]
+        return earliest(df[mask])
 
     def describe(self) -> str:
         parts = []
@@ -189,6 +189,14 @@ class Selection:
             elif value is not None:
                 parts.append(f"{f.name}={value if not isinstance(value, tuple) else ','.join(map(str, value))}")
         return ", ".join(parts) or "no filter"
+
+
+def earliest(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per run and evaluation (``table.RUN``): where a run was repeated on another machine,
+    the row published first (the earliest date), so adding a repetition changes no page that does
+    not ask for its machine (``--machine``)."""
+    kept = df.sort_values("date", kind="stable").drop_duplicates(list(table.RUN), keep="first")
+    return df.loc[df.index.isin(kept.index)]
 
 
 def flags(config: dict[str, Any]) -> str:

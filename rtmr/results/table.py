@@ -35,8 +35,13 @@ if TYPE_CHECKING:
 CONFIG = ("env", "options", "preset", "training", "method", "seed")
 #: How it was evaluated.
 EVALUATION = ("delay", "episodes", "deterministic")
-#: A row's identity: two rows with the same key must hold the same numbers.
-KEY = CONFIG + EVALUATION
+#: One measurement's configuration: a run and how it was evaluated.
+RUN = CONFIG + EVALUATION
+#: A row's identity: two rows with the same key must hold the same numbers. The machine is part of
+#: it: the same configuration and seed trains to different numbers on two CPUs (measured:
+#: docs/results/README.md, "Machines"), so a run repeated elsewhere is a row of its own, and a
+#: selection keeps one row per ``RUN`` (``rtmr.results.select.Selection.apply``).
+KEY = RUN + ("machine",)
 #: What was measured: per-episode means over the evaluation's episodes.
 METRICS = ("success_rate", "collision_rate", "timeout_rate", "plans_per_episode", "plans_delivered_per_episode",
            "plans_discarded_per_episode", "mean_length")
@@ -44,7 +49,7 @@ METRICS = ("success_rate", "collision_rate", "timeout_rate", "plans_per_episode"
 RATES = ("success_rate", "collision_rate", "timeout_rate")
 #: Where and when.
 PROVENANCE = ("machine", "date")
-COLUMNS = KEY + METRICS + PROVENANCE
+COLUMNS = RUN + METRICS + PROVENANCE
 #: Two rows of one key agree when every metric is this close (relative), as ``rtmr compare --include``.
 AGREE_REL = 1e-5
 #: The file name a run folder, a reproduction folder and ``docs/results/`` keep their rows in.

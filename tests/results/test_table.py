@@ -62,6 +62,19 @@ def test_two_rows_of_one_configuration_and_seed_that_disagree_are_refused_equal_
     assert len(table.append(path, [results_row(seed=1)])) == 2
 
 
+def test_a_run_repeated_on_another_machine_is_its_own_row_and_a_selection_keeps_the_first_unless_asked():
+    from rtmr.results.select import Selection
+
+    first = results_row(success=0.9, date="2026-12-15", machine="Intel (Sapphire Rapids class), 2 cores")
+    again = results_row(success=0.8, date="2026-12-21", machine="AMD EPYC, 2 cores")
+    df = table.combine([table.frame([again]), table.frame([first])])
+    assert len(df) == 2  # two machines' numbers for one configuration and seed, both kept
+    assert Selection.parse().apply(df)["success_rate"].tolist() == [0.9]  # the row published first
+    assert Selection.parse(machine="AMD EPYC, 2 cores").apply(df)["success_rate"].tolist() == [0.8]
+    with pytest.raises(ConfigError, match="disagree on success_rate"):  # one machine, two numbers: refused
+        table.frame([again, {**again, "success_rate": 0.7, "collision_rate": 0.3}])
+
+
 def test_options_are_canonical_json_and_a_file_of_another_form_is_refused(tmp_path):
     df = table.frame([results_row(options='{"view_size": 16, "robot_routes": "floor"}')])
     assert df["options"].iloc[0] == json.dumps({"robot_routes": "floor", "view_size": 16})

@@ -22,6 +22,9 @@ STAGES = {"fixed": ["2:2100000", "10:630000", "20:1470000"],
           "drawn": ["2:2100000", "10:630000", "uniform:10:30:1470000"]}
 EVAL_DELAYS = ["5", "10", "20", "30", "40", "uniform:10:30"]
 SEEDS = (0, 1, 2)
+#: Where both trainings ran: the fixed arm is the medium preset's own configuration, whose seeds 0-1
+#: were also trained on another machine (to other numbers), so the pairs are taken on this one.
+MACHINE = "AMD EPYC, 2 cores"
 
 
 def train_and_evaluate(flags: list[str]) -> None:
@@ -43,9 +46,10 @@ def _series(path: str) -> dict:
     from rtmr.results.select import load
 
     df = load([path])
-    df = df[(df["env"] == "Warehouse-v2") & (df["preset"] == "medium") & (df["method"] == "full")
-            & df["deterministic"] & (df["episodes"] == 2048)]
-    df = df[df["training"].str.contains("curriculum.stages")]  # this study's runs (the preset's own have none)
+    df = df[(df["env"] == "Warehouse-v2") & (df["options"] == "{}") & (df["preset"] == "medium")
+            & (df["method"] == "full") & df["deterministic"] & (df["episodes"] == 2048) & (df["machine"] == MACHINE)]
+    # fixed: the preset's own stages (no training setting beyond it); drawn: the last stage drawn
+    df = df[(df["training"] == "{}") | df["training"].str.contains("uniform:10:30")]
     df = df.assign(trained=["drawn" if "uniform" in t else "fixed" for t in df["training"]])
     series: dict = {"fixed": {}, "drawn": {}}
     for delay in EVAL_DELAYS:
@@ -77,10 +81,22 @@ def table(path: str) -> str:
                      f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
                      f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
         rows.append(line)
+    fixed_delays = [i for i, (d, _) in enumerate(series["fixed"].get("success_rate", [])) if d.isdigit()]
+    if fixed_delays:  # the rule's statistic: per seed, success averaged over the fixed evaluation δ
+        line = [f"**mean over δ {', '.join(series['fixed']['success_rate'][i][0] for i in fixed_delays)}** (the rule)"]
+        for metric, digits in (("success_rate", 1), ("plans_per_episode", 2)):
+            a, b = ([sum(v) / len(v) for v in zip(*(series[k][metric][i][1] for i in fixed_delays))]
+                    for k in ("fixed", "drawn"))
+            ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
+            bold = "**" if abs(ed.mean) > ed.half_width else ""
+            line += [f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}",
+                     f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
+                     f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
+        rows.append(line)
     header = ["evaluated at δ", "success: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)",
               "plans: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)"]
     footer = ("Warehouse-v2 `full`, medium preset (the last stage fixed at 20 or drawn from uniform{10..30}), seeds "
-              f"{', '.join(map(str, SEEDS))}, Table 3's evaluation (deterministic, 2048 episodes per seed and δ); "
+              f"{', '.join(map(str, SEEDS))}, both trained on the {MACHINE}, Table 3's evaluation (deterministic, 2048 episodes per seed and δ); "
               "mean ± 95 % Student-t half-width over seeds; bold: the paired difference is beyond the noise. "
               "`python docs/results/delays/robustness.py`.")
     return markdown(header, rows, [False] + [True] * 6, footer=footer)

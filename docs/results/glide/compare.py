@@ -60,9 +60,9 @@ def table(path: str) -> str:
     (δ = 20) and with twice the samples (δ = 40), paired by seed."""
     from rtmr.eval.stats import mean_ci
     from rtmr.results.report import markdown
-    from rtmr.results.select import load
+    from rtmr.results.select import earliest, load
 
-    df = load([path])
+    df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
     df = df[(df["env"] == "Glide-v0") & (df["preset"] == "medium") & (df["method"] == "full") & df["deterministic"]
             & (df["episodes"] == 2048)]
     chosen = world()

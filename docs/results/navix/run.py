@@ -52,9 +52,9 @@ def table(path: str) -> str:
     from rtmr.eval.stats import mean_ci
     from rtmr.registry import family
     from rtmr.results.report import markdown
-    from rtmr.results.select import load
+    from rtmr.results.select import earliest, load
 
-    df = load([path])
+    df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
     df = df[(df["preset"] == "quick") & (df["delay"] == "2") & (df["episodes"] == 2048)]
     rows, verdicts = [], []
     for env in ENVS:

@@ -18,7 +18,7 @@ from pathlib import Path
 from rtmr.core.validation import ConfigError
 from rtmr.eval.stats import mean_ci
 from rtmr.results.report import COMPARED, crossed_machines, decimals, markdown, pair
-from rtmr.results.select import Selection, load
+from rtmr.results.select import Selection, earliest, load
 
 METHODS = ("full", "fixed-clock-20", "freeze")
 SEEDS = (0, 1, 2)
@@ -37,7 +37,7 @@ CELLS = {
 
 def read_cells(path: str) -> dict[tuple[str, str], dict[str, dict[int, dict]]]:
     """{cell: {method: {seed: row}}} of the grid's methods and seeds at the medium preset."""
-    df = load([path])
+    df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
     out = {}
     for cell, (env, options) in CELLS.items():
         rows = Selection.parse(env, options, "medium", ",".join(METHODS), ("0-2",), "20", 2048).apply(df)

@@ -14,7 +14,7 @@ import numpy as np
 from rtmr.core.validation import ConfigError
 from rtmr.eval.stats import mean_ci
 from rtmr.results.report import markdown
-from rtmr.results.select import Selection, load
+from rtmr.results.select import Selection, earliest, load
 
 PAPER_FREEZE_PLANS = 2.69
 SEEDS = (0, 1, 2)
@@ -22,7 +22,7 @@ PLAN_COSTS = {0.01: "{}", 0.05: '{"plan_cost": 0.05}', 0.1: '{"plan_cost": 0.1}'
 
 
 def freeze_plans(path: str) -> dict[float, dict[int, float]]:
-    df = load([path])
+    df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
     out = {}
     for rp, options in PLAN_COSTS.items():
         rows = Selection.parse("Warehouse-v2", options, "medium", "freeze", ("0-2",), "20", 2048).apply(df)

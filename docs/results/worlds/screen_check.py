@@ -13,13 +13,13 @@ import time
 
 from rtmr.analysis.screen import run_standins
 from rtmr.results.report import markdown
-from rtmr.results.select import load
+from rtmr.results.select import earliest, load
 
 METHODS = ("freeze", "avoid", "fixed-clock-20")
 
 
 def main(episodes: int) -> str:
-    df = load(["docs/results/runs.csv"])
+    df = earliest(load(["docs/results/runs.csv"]))  # one row per run: the first published
     df = df[(df["preset"] == "medium") & (df["delay"] == "20") & df["deterministic"] & df["method"].isin(METHODS)]
     rows, seconds = [], {}
     for (env, options), group in df.groupby(["env", "options"], sort=True):
