@@ -9,11 +9,14 @@ The rollout's cost depends on how often the policy asks for plans (each delivery
 The untrained policy requests on about half of its steps; a trained one a few times per episode.
 So the rollout is timed twice: with the untrained policy (``method``, default full) and with the
 plan bit scheduled to one request per episode (``fixed-literal-100000``: a request at t = 0 only),
-which is closer to a trained agent's 2-4 plans per episode.
+which is closer to a trained agent's 2-4 plans per episode. A third rollout never asks
+(``never``): the difference to it is the share of an iteration that planning takes
+(``planning_share_of_iteration``, and ``..._one_plan_per_episode``).
 
 Usage:
     python bench/train_throughput.py                       # ToyMaze-v0
     python bench/train_throughput.py --env warehouse
+    python bench/train_throughput.py --env glide                                 # MPPI's share of an iteration
     python bench/train_throughput.py --env warehouse --conv 32,4,4 32,3,2 --hidden 256 --repeats 2
     python bench/compare.py --rev HEAD --this-extra "--planner bfs-host" -- --env warehouse   # host BFS vs XLA BFS
 """
@@ -127,6 +130,13 @@ def main() -> None:
     results["rollout_steps_per_s_one_plan_per_episode"] = spi / few_time
     results["iteration_steps_per_s_one_plan_per_episode"] = spi / (few_time + update_time)
     results["hours_per_paper_seed_one_plan_per_episode"] = 50_000_000 / results["iteration_steps_per_s_one_plan_per_episode"] / 3600
+    # the planner's share of an iteration: the same rollout with the plan bit always 0 (``never``)
+    # plans nothing, so the difference is the planning (and the plan drawing that comes with it)
+    _, _, none_rollout = rollout_fn("never")
+    _, _, none_time = _timed(none_rollout, state, jax.random.PRNGKey(1), repeats=args.repeats)
+    results["rollout_steps_per_s_no_plans"] = spi / none_time
+    results["planning_share_of_iteration"] = max(rollout_time - none_time, 0.0) / (rollout_time + update_time)
+    results["planning_share_of_iteration_one_plan_per_episode"] = max(few_time - none_time, 0.0) / (few_time + update_time)
     print(json.dumps(results, indent=2))
 
 

@@ -17,7 +17,7 @@ def demo(delay: int = 3, plan_cost: float = 0.01, steps: int = 30, seed: int = 0
 
     import rtmr
     from rtmr.core.interface import CONTROL_NAMES, STAY
-    from rtmr.agents.scripted import follow_plan_control
+    from rtmr.agents.control import follow_plan_control
 
     env, params = rtmr.make("ToyMaze-v0", delay=delay, plan_cost=plan_cost)
     step = jax.jit(env.step)

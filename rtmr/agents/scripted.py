@@ -1,4 +1,5 @@
-"""Scripted control rules and policies shared by the demo, the renderer and the baselines.
+"""Scripted policies shared by the demo, the renderer and the baselines (their control rules:
+``rtmr.agents.control``).
 
 Policies are pure, jittable functions of a key and one (unbatched) environment's state or
 observation, returning a joint action ``a = a^c + n_control * a^p``; ``jax.vmap`` them for a batch.
@@ -11,36 +12,9 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 
-from rtmr.core.interface import DOWN, LEFT, RIGHT, STAY, UP
-from rtmr.core.planner import Plan
+from rtmr.agents.control import follow_plan_control
+from rtmr.core.interface import STAY
 from rtmr.core.realtime import RealTimeState
-
-
-def follow_plan_control(plan: Plan, position: jax.Array, reach: float = 0.5) -> jax.Array:
-    """The control action that moves from ``position`` towards the next waypoint of ``plan``.
-
-    The next waypoint is the one after the valid waypoint nearest ``position``; the move is along
-    the axis with the larger offset. Stay when the plan is empty or already at its end.
-
-    Args:
-        plan: p, waypoints in the same units as ``position``.
-        position: [2] (x, y).
-        reach: distance under which a waypoint counts as reached.
-
-    Returns:
-        [] int32 control action.
-    """
-    pos = position.astype(jnp.float32)
-    valid = jnp.arange(plan.capacity) < plan.count
-    d = jnp.sum((plan.waypoints - pos) ** 2, axis=-1)
-    nearest = jnp.argmin(jnp.where(valid, d, jnp.inf))
-    nxt = jnp.minimum(nearest + 1, jnp.maximum(plan.count - 1, 0))
-    target = jnp.where(d[nearest] <= reach**2, plan.waypoints[nxt], plan.waypoints[nearest])
-    delta = target - pos
-    horizontal = jnp.abs(delta[0]) >= jnp.abs(delta[1])
-    move = jnp.where(horizontal, jnp.where(delta[0] > 0, RIGHT, LEFT), jnp.where(delta[1] > 0, DOWN, UP))
-    idle = (plan.count == 0) | (jnp.max(jnp.abs(delta)) <= reach)
-    return jnp.where(idle, STAY, move).astype(jnp.int32)
 
 
 def random_policy(key: jax.Array, num_actions: int = 10, request_prob: float | jax.Array | None = None) -> jax.Array:

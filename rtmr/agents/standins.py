@@ -36,8 +36,8 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from rtmr.agents.scripted import follow_plan_control
-from rtmr.core.interface import DOWN, LEFT, MOVES, RIGHT, STAY, UP, observation_parts
+from rtmr.agents.control import follow_plan_control, toward
+from rtmr.core.interface import MOVES, STAY, observation_parts
 from rtmr.core.validation import ConfigError
 from rtmr.envs.gridworld.observation import GOAL
 
@@ -52,14 +52,6 @@ def goal_in_view(observation: Any) -> jax.Array:
     """[] bool: the goal channel of the egocentric image shows the goal."""
     image, _ = observation_parts(observation.base, ())
     return jnp.any(image[..., GOAL] > 0)
-
-
-def toward(position: jax.Array, target: jax.Array) -> jax.Array:
-    """[] int32 control moving from ``position`` towards ``target`` along the larger offset."""
-    delta = (target - position).astype(jnp.float32)
-    horizontal = jnp.abs(delta[0]) >= jnp.abs(delta[1])
-    move = jnp.where(horizontal, jnp.where(delta[0] > 0, RIGHT, LEFT), jnp.where(delta[1] > 0, DOWN, UP))
-    return jnp.where(jnp.max(jnp.abs(delta)) < 1.0, STAY, move).astype(jnp.int32)
 
 
 def nearest_obstacle(state: Any) -> tuple[jax.Array, jax.Array]:

@@ -2,7 +2,7 @@ import jax
 import jax.numpy as jnp
 
 import rtmr
-from rtmr.agents.scripted import follow_plan_control
+from rtmr.agents.control import follow_plan_control
 from rtmr.eval.evaluate import EVAL_SEED, evaluate
 
 N = 5
