@@ -345,17 +345,17 @@ def _evade() -> type:
     return Evade
 
 
-# Every version of the paper's environments, with what each changes: rtmr.versions.
-for _name, _settings in VERSIONS.items():
-    register(_name, _warehouse if _name.startswith("Warehouse") else _evade, **_settings)
-
-
 def _glide() -> type:
     from rtmr.envs.glide import Glide
 
     return Glide
 
 
-# Its planner is ``mppi`` (which reports its work, for ``rtmr latency --by work``); the
+# Every version of the paper's environments and of Glide, with what each changes: rtmr.versions.
+# Glide's planner is ``mppi`` (which reports its work, for ``rtmr latency --by work``); the
 # environment's own planner is the same MPPI.
-register("Glide-v0", _glide, planner="mppi")
+for _name, _settings in VERSIONS.items():
+    if _name.startswith("Glide"):
+        register(_name, _glide, planner="mppi", **_settings)
+    else:
+        register(_name, _warehouse if _name.startswith("Warehouse") else _evade, **_settings)

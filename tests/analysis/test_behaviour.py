@@ -134,7 +134,7 @@ def test_a_glide_run_is_analysed_with_float_positions(tmp_path):
     result = rtmr_cli("analyze", str(run), "--episodes", "4", "--batch", "4", "--out", str(out), "--timelines", "1")
     assert result.returncode == 0, result.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())[0]
-    assert all(summary["counters_agree"].values()) and summary["env"] == "Glide-v0"
+    assert all(summary["counters_agree"].values()) and summary["env"] == "Glide-v1"
     steps = behaviour.read_table(next(out.glob("steps-*.csv.gz")))
     assert not np.allclose(steps["agent_x"], np.round(steps["agent_x"]))  # a point mass: not on a lattice
     assert (out / "timeouts.png").exists()

@@ -33,8 +33,11 @@ def glide():
 
 def test_glide_keeps_the_contract_bare_and_under_the_wrapper():
     env, params = rtmr.make("Glide-v0", delay=2, horizon=10)
-    assert "Glide-v0" in rtmr.names() and rtmr.registry.canonical("glide") == "Glide-v0"
+    assert "Glide-v0" in rtmr.names() and rtmr.registry.canonical("glide") == "Glide-v1"  # the newest
     assert env.planner.name == "mppi"
+    v1, v1_params = rtmr.make("Glide-v1", delay=2)  # the screen's world: a 16-px view, 10 disks drawn 8 units away
+    assert (v1.env.view_size, v1.env.num_obstacles, float(v1_params.env.obstacle_clearance)) == (16, 10, 8.0)
+    assert v1.planner.name == "mppi" and (env.env.view_size, env.env.num_obstacles) == (32, 16)
     inner = env.env
     assert (inner.num_actions, inner.stay_action) == (5, STAY) and inner.avoid_action is not None
     spec = inner.observation_spec()

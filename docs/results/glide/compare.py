@@ -1,6 +1,6 @@
 """The paper's comparison on Glide (#34 item 4): every method at the medium preset, seeds 0-2, on
 the world the screen chose (README.md: the nearest shortlisted world of
-``../worlds/grid/glide.json``, else Glide-v0 as it is); then `full` with a planner of twice the
+``../worlds/grid/glide.json``), registered as Glide-v1; then `full` with a planner of twice the
 samples, so twice the work and a final δ of 40 instead of 20 (δ from the work: README.md).
 
     python docs/results/glide/compare.py [--ray]   # trains (resumable), evaluates, writes the page
@@ -25,6 +25,8 @@ SEEDS = 3
 #: The medium preset's steps; the planner arm's last stage is at δ = 40 (twice the work of the default).
 STAGES = {"default": ["2:2100000", "10:630000", "20:1470000"], "planner": ["2:2100000", "10:630000", "40:1470000"]}
 DOUBLED = {"plan_samples": 512}
+#: The registered world the comparison runs on: its settings are the screen's choice (checked).
+ENV = "Glide-v1"
 
 
 def world() -> dict:
@@ -47,12 +49,15 @@ def options(settings: dict) -> list[str]:
 
 
 def train_and_evaluate(flags: list[str]) -> None:
+    from rtmr.versions import VERSIONS
+
     chosen = world()
-    print(f"Glide world: {chosen or 'Glide-v0 as it is'}", flush=True)
-    common = ["rtmr", "reproduce", "--env", "Glide-v0", "--preset", "medium", "--seeds", str(SEEDS), *flags]
-    subprocess.run([*common, "--methods", "all", "--out", str(OUT / "methods"), *options(chosen)], check=True)
+    if chosen != VERSIONS[ENV]:
+        raise SystemExit(f"the screen chose {chosen or 'no world'}, but {ENV} is {VERSIONS[ENV]}: register the choice first")
+    common = ["rtmr", "reproduce", "--env", ENV, "--preset", "medium", "--seeds", str(SEEDS), *flags]
+    subprocess.run([*common, "--methods", "all", "--out", str(OUT / "methods")], check=True)
     subprocess.run([*common, "--methods", "full", "--out", str(OUT / "planner"), "--stages", *STAGES["planner"],
-                    "--delay", "40", *options({**chosen, **DOUBLED})], check=True)
+                    "--delay", "40", *options(DOUBLED)], check=True)
 
 
 def table(path: str) -> str:
@@ -63,12 +68,11 @@ def table(path: str) -> str:
     from rtmr.results.select import earliest, load
 
     df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
-    df = df[(df["env"] == "Glide-v0") & (df["preset"] == "medium") & (df["method"] == "full") & df["deterministic"]
+    df = df[(df["env"] == ENV) & (df["preset"] == "medium") & (df["method"] == "full") & df["deterministic"]
             & (df["episodes"] == 2048)]
-    chosen = world()
     settings_of = df["options"].map(lambda o: {k: v for k, v in json.loads(o).items() if k != "plan_cost"})
     rows_of = {}
-    for name, settings, delay in (("default", chosen, "20"), ("planner", {**chosen, **DOUBLED}, "40")):
+    for name, settings, delay in (("default", {}, "20"), ("planner", DOUBLED, "40")):
         sel = df[(df["delay"] == delay) & settings_of.map(lambda o, want=settings: o == want).astype(bool)]
         rows_of[name] = {int(r["seed"]): r for r in sel.to_dict("records")}
     seeds = sorted(set(rows_of["default"]) & set(rows_of["planner"]))
@@ -85,8 +89,8 @@ def table(path: str) -> str:
                      f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
                      f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"])
     header = ["metric", "default MPPI (256 samples), δ = 20", "512 samples, δ = 40", "difference (paired by seed)"]
-    footer = (f"Glide-v0 `full`, medium preset (the last stage at the planner's δ), seeds {', '.join(map(str, seeds))}; "
-              f"world settings {json.dumps(chosen) if chosen else 'none (Glide-v0 as it is)'}; Table 3's evaluation "
+    footer = (f"{ENV} `full`, medium preset (the last stage at the planner's δ), seeds {', '.join(map(str, seeds))}; "
+              "Table 3's evaluation "
               "(deterministic, 2048 episodes per seed, at the planner's own δ); mean ± 95 % Student-t half-width over "
               "seeds; bold: the paired difference is beyond the noise. `python docs/results/glide/compare.py`.")
     return markdown(header, rows, [False, True, True, True], footer=footer)
