@@ -1,4 +1,5 @@
-"""The paper's comparison on Glide (#34 item 4): every method at the medium preset, seeds 0-2, on
+"""The paper's comparison on Glide (#34 item 4): every method at the quick preset with Table 3's
+evaluation (deterministic, 2048 episodes; README.md says why not medium), seeds 0-2, on
 the world the screen chose (README.md: the nearest shortlisted world of
 ``../worlds/grid/glide.json``), registered as Glide-v1; then `full` with a planner of twice the
 samples, so twice the work and a final δ of 40 instead of 20 (δ from the work: README.md).
@@ -22,8 +23,11 @@ HERE = pathlib.Path(__file__).parent
 OUT = pathlib.Path("results/glide")
 GRID = HERE.parent / "worlds" / "grid" / "glide.json"
 SEEDS = 3
-#: The medium preset's steps; the planner arm's last stage is at δ = 40 (twice the work of the default).
-STAGES = {"default": ["2:2100000", "10:630000", "20:1470000"], "planner": ["2:2100000", "10:630000", "40:1470000"]}
+#: The quick preset's steps; the planner arm's last stage is at δ = 40 (twice the work of the default).
+STAGES = {"default": ["2:500000", "10:150000", "20:350000"], "planner": ["2:500000", "10:150000", "40:350000"]}
+PRESET = "quick"
+#: Table 3's evaluation on top of the quick preset's training.
+EVALUATION = ["--deterministic", "--final-episodes", "2048", "--episodes", "2048"]
 DOUBLED = {"plan_samples": 512}
 #: The registered world the comparison runs on: its settings are the screen's choice (checked).
 ENV = "Glide-v1"
@@ -54,7 +58,7 @@ def train_and_evaluate(flags: list[str]) -> None:
     chosen = world()
     if chosen != VERSIONS[ENV]:
         raise SystemExit(f"the screen chose {chosen or 'no world'}, but {ENV} is {VERSIONS[ENV]}: register the choice first")
-    common = ["rtmr", "reproduce", "--env", ENV, "--preset", "medium", "--seeds", str(SEEDS), *flags]
+    common = ["rtmr", "reproduce", "--env", ENV, "--preset", PRESET, "--seeds", str(SEEDS), *EVALUATION, *flags]
     subprocess.run([*common, "--methods", "all", "--out", str(OUT / "methods")], check=True)
     subprocess.run([*common, "--methods", "full", "--out", str(OUT / "planner"), "--stages", *STAGES["planner"],
                     "--delay", "40", *options(DOUBLED)], check=True)
@@ -68,7 +72,7 @@ def table(path: str) -> str:
     from rtmr.results.select import earliest, load
 
     df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
-    df = df[(df["env"] == ENV) & (df["preset"] == "medium") & (df["method"] == "full") & df["deterministic"]
+    df = df[(df["env"] == ENV) & (df["preset"] == PRESET) & (df["method"] == "full") & df["deterministic"]
             & (df["episodes"] == 2048)]
     settings_of = df["options"].map(lambda o: {k: v for k, v in json.loads(o).items() if k != "plan_cost"})
     rows_of = {}
@@ -89,7 +93,7 @@ def table(path: str) -> str:
                      f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
                      f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"])
     header = ["metric", "default MPPI (256 samples), δ = 20", "512 samples, δ = 40", "difference (paired by seed)"]
-    footer = (f"{ENV} `full`, medium preset (the last stage at the planner's δ), seeds {', '.join(map(str, seeds))}; "
+    footer = (f"{ENV} `full`, quick preset (the last stage at the planner's δ), seeds {', '.join(map(str, seeds))}; "
               "Table 3's evaluation "
               "(deterministic, 2048 episodes per seed, at the planner's own δ); mean ± 95 % Student-t half-width over "
               "seeds; bold: the paired difference is beyond the noise. `python docs/results/glide/compare.py`.")
