@@ -197,6 +197,15 @@ def paired_cell(p: Paired, scale: float) -> str:
     return f"{p.base:.{digits}f} → {p.other:.{digits}f} ({mark}{change} ± {p.half_width:.{digits}f}{mark})"
 
 
+def paired_columns(a: Sequence[float], b: Sequence[float], digits: int) -> list[str]:
+    """Three cells for seeds paired in order: ``a``'s mean ± 95 % Student-t half-width, ``b``'s,
+    and the mean of b − a ± its half-width, bold where beyond the noise."""
+    ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
+    bold = "**" if abs(ed.mean) > ed.half_width else ""
+    return [f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}", f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
+            f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
+
+
 def by_seed(df: pd.DataFrame) -> dict[str, dict[int, dict]]:
     """{method: {seed: row}} of rows of one configuration."""
     return {m: {int(r["seed"]): r for r in g.to_dict("records")} for m, g in df.groupby("method")}

@@ -66,8 +66,7 @@ def _series(path: str) -> dict:
 
 def table(path: str) -> str:
     """The page ``table.md`` from the results table ``path`` (docs/results/pages.py remakes it)."""
-    from rtmr.eval.stats import mean_ci
-    from rtmr.results.report import markdown
+    from rtmr.results.report import markdown, paired_columns
 
     series = _series(path)
     rows = []
@@ -75,11 +74,7 @@ def table(path: str) -> str:
         line = [delay]
         for metric, digits in (("success_rate", 1), ("plans_per_episode", 2)):
             a, b = series["fixed"][metric][i][1], series["drawn"][metric][i][1]
-            ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
-            bold = "**" if abs(ed.mean) > ed.half_width else ""
-            line += [f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}",
-                     f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
-                     f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
+            line += paired_columns(a, b, digits)
         rows.append(line)
     fixed_delays = [i for i, (d, _) in enumerate(series["fixed"].get("success_rate", [])) if d.isdigit()]
     if fixed_delays:  # the rule's statistic: per seed, success averaged over the fixed evaluation δ
@@ -87,11 +82,7 @@ def table(path: str) -> str:
         for metric, digits in (("success_rate", 1), ("plans_per_episode", 2)):
             a, b = ([sum(v) / len(v) for v in zip(*(series[k][metric][i][1] for i in fixed_delays))]
                     for k in ("fixed", "drawn"))
-            ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
-            bold = "**" if abs(ed.mean) > ed.half_width else ""
-            line += [f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}",
-                     f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
-                     f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"]
+            line += paired_columns(a, b, digits)
         rows.append(line)
     header = ["evaluated at δ", "success: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)",
               "plans: trained at 20", "trained at uniform{10..30}", "drawn − fixed (paired)"]

@@ -67,8 +67,7 @@ def train_and_evaluate(flags: list[str]) -> None:
 def table(path: str) -> str:
     """``planner_to_default.md`` from the results table ``path``: `full` with the default planner
     (δ = 20) and with twice the samples (δ = 40), paired by seed."""
-    from rtmr.eval.stats import mean_ci
-    from rtmr.results.report import markdown
+    from rtmr.results.report import markdown, paired_columns
     from rtmr.results.select import earliest, load
 
     df = earliest(load([path]))  # one row per run: the first published, where a run was repeated elsewhere
@@ -87,11 +86,7 @@ def table(path: str) -> str:
         b = [scale * rows_of["planner"][s][metric] for s in seeds]
         if not seeds:
             continue
-        ea, eb, ed = mean_ci(a), mean_ci(b), mean_ci([y - x for x, y in zip(a, b)])
-        bold = "**" if abs(ed.mean) > ed.half_width else ""
-        rows.append([label, f"{ea.mean:.{digits}f} ± {ea.half_width:.{digits}f}",
-                     f"{eb.mean:.{digits}f} ± {eb.half_width:.{digits}f}",
-                     f"{bold}{ed.mean:+.{digits}f} ± {ed.half_width:.{digits}f}{bold}"])
+        rows.append([label, *paired_columns(a, b, digits)])
     header = ["metric", "default MPPI (256 samples), δ = 20", "512 samples, δ = 40", "difference (paired by seed)"]
     footer = (f"{ENV} `full`, quick preset (the last stage at the planner's δ), seeds {', '.join(map(str, seeds))}; "
               "Table 3's evaluation "
