@@ -1,5 +1,6 @@
 """The reward grid's script (docs/results/rewards/grid.py) pairs cells by seed from the results
-table and refuses rows that disagree, so the published grid says what its runs say."""
+table and refuses rows that disagree, so the published grid says what its runs say; the world
+screens' pages (docs/results/worlds/grid/) are what their rule makes of their measurements."""
 
 import importlib.util
 import pathlib
@@ -56,3 +57,34 @@ def test_conflicting_rows_and_a_missing_table_are_refused(tmp_path):
         grid_module().grid(str(tmp_path / "b.csv"))
     with pytest.raises(ConfigError, match="no such file"):
         grid_module().grid(str(tmp_path / "missing.csv"))
+
+
+def load_script(path: pathlib.Path, name: str):
+    import sys
+
+    sys.path.insert(0, str(path.parent))  # the Glide script imports the grid screen beside it
+    try:
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    finally:
+        sys.path.remove(str(path.parent))
+
+
+@pytest.mark.parametrize("family", ["warehouse", "evade", "glide"])
+def test_a_published_grid_screen_page_is_what_its_rule_makes_of_its_measurements(family):
+    import json
+
+    folder = ROOT / "docs" / "results" / "worlds"
+    screen = load_script(folder / "grid_screen.py", "grid_screen")
+    saved = json.loads((folder / "grid" / f"{family}.json").read_text())
+    assert len(saved["worlds"]) == len(screen.cells(family))  # every world of the written grid was screened
+    assert (folder / "grid" / f"{family}.md").read_text() == screen.render(family, saved)
+
+
+def test_glide_v1_is_the_world_the_screen_chose():
+    from rtmr.versions import VERSIONS
+
+    compare = load_script(ROOT / "docs" / "results" / "glide" / "compare.py", "glide_compare")
+    assert compare.world() == VERSIONS[compare.ENV] == {"view_size": 16, "num_obstacles": 10, "obstacle_clearance": 8.0}
