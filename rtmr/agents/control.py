@@ -11,6 +11,20 @@ from rtmr.core.interface import DOWN, LEFT, RIGHT, STAY, UP
 from rtmr.core.planner import Plan
 
 
+def nearest_waypoint(plan: Plan, position: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(squared distances [capacity] float32 from ``position`` [2] to every waypoint, the index []
+    of the nearest valid one)."""
+    d = jnp.sum((plan.waypoints - position) ** 2, axis=-1)
+    valid = jnp.arange(plan.capacity) < plan.count
+    return d, jnp.argmin(jnp.where(valid, d, jnp.inf))
+
+
+def axis_move(delta: jax.Array) -> jax.Array:
+    """[] the move along the larger of the offset ``delta``'s [2] axes (x on ties)."""
+    horizontal = jnp.abs(delta[0]) >= jnp.abs(delta[1])
+    return jnp.where(horizontal, jnp.where(delta[0] > 0, RIGHT, LEFT), jnp.where(delta[1] > 0, DOWN, UP))
+
+
 def follow_plan_control(plan: Plan, position: jax.Array, reach: float = 0.5) -> jax.Array:
     """The control action that moves from ``position`` towards the next waypoint of ``plan``.
 
@@ -26,21 +40,15 @@ def follow_plan_control(plan: Plan, position: jax.Array, reach: float = 0.5) -> 
         [] int32 control action.
     """
     pos = position.astype(jnp.float32)
-    valid = jnp.arange(plan.capacity) < plan.count
-    d = jnp.sum((plan.waypoints - pos) ** 2, axis=-1)
-    nearest = jnp.argmin(jnp.where(valid, d, jnp.inf))
+    d, nearest = nearest_waypoint(plan, pos)
     nxt = jnp.minimum(nearest + 1, jnp.maximum(plan.count - 1, 0))
     target = jnp.where(d[nearest] <= reach**2, plan.waypoints[nxt], plan.waypoints[nearest])
     delta = target - pos
-    horizontal = jnp.abs(delta[0]) >= jnp.abs(delta[1])
-    move = jnp.where(horizontal, jnp.where(delta[0] > 0, RIGHT, LEFT), jnp.where(delta[1] > 0, DOWN, UP))
     idle = (plan.count == 0) | (jnp.max(jnp.abs(delta)) <= reach)
-    return jnp.where(idle, STAY, move).astype(jnp.int32)
+    return jnp.where(idle, STAY, axis_move(delta)).astype(jnp.int32)
 
 
 def toward(position: jax.Array, target: jax.Array) -> jax.Array:
     """[] int32 control moving from ``position`` towards ``target`` along the larger offset."""
     delta = (target - position).astype(jnp.float32)
-    horizontal = jnp.abs(delta[0]) >= jnp.abs(delta[1])
-    move = jnp.where(horizontal, jnp.where(delta[0] > 0, RIGHT, LEFT), jnp.where(delta[1] > 0, DOWN, UP))
-    return jnp.where(jnp.max(jnp.abs(delta)) < 1.0, STAY, move).astype(jnp.int32)
+    return jnp.where(jnp.max(jnp.abs(delta)) < 1.0, STAY, axis_move(delta)).astype(jnp.int32)

@@ -36,7 +36,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from rtmr.agents.control import follow_plan_control, toward
+from rtmr.agents.control import follow_plan_control, nearest_waypoint, toward
 from rtmr.core.interface import MOVES, STAY, observation_parts
 from rtmr.core.validation import ConfigError
 from rtmr.envs.gridworld.observation import GOAL
@@ -160,12 +160,10 @@ class GlideBody:
         """``toward`` the first waypoint after the one nearest the agent that lies beyond
         ``reach`` (a carrot: MPPI's waypoints are one step apart, closer than ``reach`` at low
         speed), else the last; Stay, braking, without a plan."""
-        plan, position = state.plan, state.env_state.agent
+        plan = state.plan
         index = jnp.arange(plan.capacity)
-        valid = index < plan.count
-        d = jnp.sum((plan.waypoints - position) ** 2, axis=-1)
-        nearest = jnp.argmin(jnp.where(valid, d, jnp.inf))
-        ahead = valid & (index > nearest) & (d > self.reach**2)
+        d, nearest = nearest_waypoint(plan, state.env_state.agent)
+        ahead = (index < plan.count) & (index > nearest) & (d > self.reach**2)
         target = plan.waypoints[jnp.where(jnp.any(ahead), jnp.argmax(ahead), jnp.maximum(plan.count - 1, 0))]
         return jnp.where(plan.count == 0, STAY, self.toward(state, target, params)).astype(jnp.int32)
 
