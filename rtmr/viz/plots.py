@@ -127,6 +127,7 @@ def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str
                     ax.annotate(f"{v:.1f}", (i, min(max(v, 0), 100)), ha="center", va="bottom" if v < 50 else "top",
                                 fontsize=7, xytext=(0, 2 if v < 50 else -2), textcoords="offset points")
         else:
+            ax.set_ylim(bottom=0)  # a count: no negative axis where every mean is 0
             ax.set_ylabel("planner calls per episode")
         ax.set_xticks(x, labels, rotation=60, ha="right", fontsize=8)
         ax.set_title(panel["title"])
