@@ -38,6 +38,9 @@ WORLDS = {
     "w6": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96}',
     "w7": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 16}',
 }
+#: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
+GLIDE = ("--env Glide-v1 --options '{}' --preset quick "
+         """--training '{"eval.deterministic": true, "eval.final_episodes": 2048}'""")
 NOT_80 = "--methods freeze,avoid,fixed-clock-10,fixed-clock-20,fixed-clock-40,full"
 
 
@@ -54,6 +57,7 @@ def _compare(out: str, filters: str) -> tuple[str, str]:
 
 
 PAGES = [
+    _table("docs/results/glide/methods", f"{GLIDE} --methods freeze,avoid"),  # the methods trained so far
     _table("docs/results/quick/warehouse", "--env Warehouse-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/quick/evade", "--env Evade-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/medium/warehouse", f"{V0} {MEDIUM} --seeds 0 --methods freeze,avoid,fixed-clock-20,full"),
