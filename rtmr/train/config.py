@@ -30,6 +30,11 @@ from rtmr.train.curriculum import CurriculumConfig, StageSchedule, schedule
 from rtmr.versions import NEWEST
 
 
+#: A field's metadata for a setting added after runs were saved: ``to_json`` leaves it out while it
+#: holds its default, so those runs' hashes (in their checkpoints) still match and they resume.
+ADDED = {"added": True}
+
+
 def parse_options(items: list[str]) -> dict[str, Any]:
     """``["horizon=200", "view_size=16"]`` -> {name: value} (values read as Python literals)."""
     out = {}
@@ -155,8 +160,15 @@ class NetworkConfig:
     """Width of the dense layer after the convolutions (the scalars join here)."""
     shared: bool = True
     """One torso for the policy and value heads; False gives each head its own copy."""
+    initial_plan_probability: float | None = dataclasses.field(default=None, metadata=ADDED)
+    """The untrained policy's probability of a request in a step, set by the policy head's bias
+    (``rtmr.train.networks``); None is the plain initialisation, near-uniform over the joint
+    actions, so about 0.5. It acts only where the plan bit is learned (Freeze, Avoid, ``full``)."""
 
     def __post_init__(self):
+        if self.initial_plan_probability is not None:
+            check_number("initial_plan_probability", self.initial_plan_probability, 0.0, 1.0,
+                         low_open=True, high_open=True)
         require(len(self.conv) >= 1, "conv", self.conv, "at least one (features, kernel, stride) layer")
         for layer in self.conv:
             ok = len(layer) == 3 and all(is_int(v) and v >= 1 for v in layer)
@@ -279,9 +291,12 @@ class RunOptions:
 
 
 def to_json(config: Any) -> Any:
-    """A dataclass config as plain JSON values (tuples become lists, paths strings)."""
+    """A dataclass config as plain JSON values (tuples become lists, paths strings). A field
+    added after runs were saved (``ADDED``) is left out while it holds its default, so the JSON and
+    hash of every config that does not use it are those it had before it existed."""
     if dataclasses.is_dataclass(config):
-        return {f.name: to_json(getattr(config, f.name)) for f in dataclasses.fields(config)}
+        return {f.name: to_json(getattr(config, f.name)) for f in dataclasses.fields(config)
+                if not (f.metadata.get("added") and getattr(config, f.name) == f.default)}
     if isinstance(config, (list, tuple)):
         return [to_json(v) for v in config]
     if isinstance(config, dict):

@@ -15,7 +15,10 @@ Inputs smaller than a whole number of strides are zero-padded at the bottom/righ
 [H, W] works (the 9 × 9 toy maze as well as the 32 × 32 gridworld views).
 
 Initialisation follows PureJaxRL: orthogonal, gain √2 in the torso, 0.01 for the policy head (a
-near-uniform initial policy) and 1 for the value head.
+near-uniform initial policy) and 1 for the value head. ``plan_bias`` (``NetworkConfig.
+initial_plan_probability``) starts the policy head's bias at ``plan_bias`` for the joint actions that
+request a plan (``a >= n_control``) and 0 for the rest, so the untrained policy requests with
+probability ``sigmoid(plan_bias)`` and still chooses its control near-uniformly.
 """
 
 from __future__ import annotations
@@ -97,6 +100,8 @@ class ActorCritic(nn.Module):
     conv: Sequence[tuple[int, int, int]] = ((16, 4, 4), (32, 3, 2))
     hidden: int = 128
     shared: bool = True
+    plan_bias: float = 0.0
+    """Initial bias of the requesting joint actions' logits (0: the plain initialisation)."""
 
     @nn.compact
     def __call__(self, observation: Any) -> tuple[jax.Array, jax.Array]:
@@ -112,18 +117,35 @@ class ActorCritic(nn.Module):
         scalars = wait if vector is None else jnp.concatenate([vector, wait], axis=-1)
         features = Torso(self.conv, self.hidden, name="torso")(image, scalars)
         value_features = features if self.shared else Torso(self.conv, self.hidden, name="value_torso")(image, scalars)
-        logits = nn.Dense(self.num_actions, kernel_init=nn.initializers.orthogonal(0.01), name="policy")(features)
+        logits = nn.Dense(self.num_actions, kernel_init=nn.initializers.orthogonal(0.01),
+                          bias_init=plan_bias_init(self.plan_bias), name="policy")(features)
         value = nn.Dense(1, kernel_init=nn.initializers.orthogonal(1.0), name="value")(value_features)
         return logits.reshape((*lead, self.num_actions)), value.reshape(lead)
 
 
+def plan_bias_init(plan_bias: float):
+    """The policy head's bias initialiser: ``plan_bias`` on the second half of the joint actions
+    (those with the plan bit set), 0 on the first; all zeros (flax's default) when it is 0."""
+    if plan_bias == 0.0:
+        return nn.initializers.zeros
+
+    def init(key: jax.Array, shape: tuple[int, ...], dtype: Any = jnp.float32) -> jax.Array:
+        del key
+        (n_actions,) = shape
+        return jnp.where(jnp.arange(n_actions) >= n_actions // 2, plan_bias, 0.0).astype(dtype)
+
+    return init
+
+
 def make_network(num_actions: int, config: Any) -> ActorCritic:
     """The network for a ``NetworkConfig``."""
+    p = config.initial_plan_probability
     return ActorCritic(
         num_actions=num_actions,
         conv=tuple(tuple(layer) for layer in config.conv),
         hidden=config.hidden,
         shared=config.shared,
+        plan_bias=0.0 if p is None else math.log(p / (1.0 - p)),
     )
 
 
