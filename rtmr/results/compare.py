@@ -125,9 +125,9 @@ def compare(
     Args:
         sources: results tables (``docs/results/runs.csv``, a folder's ``runs.csv``) or folders of
             trained runs (``rtmr reproduce --out``, ``rtmr train --out``); their rows together.
-        vs: the other side is the base's configuration (its environment, options, preset and
-            evaluation) with these changed, FIELD=VALUE (env, options, preset, delay, episodes,
-            stochastic, machine); methods and seeds as the base's filters.
+        vs: the other side is the base's configuration (its environment, options, preset, training
+            and evaluation) with these changed, FIELD=VALUE (env, options, preset, training, delay,
+            episodes, stochastic, machine); methods and seeds as the base's filters.
         other: the other side is the same selection in these sources.
         against: each method of the selection against this one; each cell is METHOD → the row's.
         env: a registered environment with its version (Warehouse-v2) or a family (warehouse: the
