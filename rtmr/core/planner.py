@@ -242,11 +242,18 @@ class HostPlanner(Planner):
     batched step one callback serves every delivery of the step, the searches spread over a pool
     of ``workers`` threads; an exception in ``search`` reaches the caller with its own traceback.
     A host planner must be a pure function of its problem, so a run's metrics are reproducible.
+
+    Only the delivering environments are prepared and sent to the host: their indices are
+    compacted into chunks of ``chunk`` (``jnp.nonzero(size=chunk)``, as ``map_where`` does for a
+    JAX planner), one callback a chunk, so a step with a few deliveries copies a few problems, not
+    the whole batch's, and a step with none makes no callback.
     """
 
     def __init__(self, search: Callable[[Any, int], tuple[Any, Any, Any]], prepare: Callable | None = None,
-                 finish: Callable | None = None, workers: int = 4, name: str = "host"):
+                 finish: Callable | None = None, workers: int = 4, name: str = "host", chunk: int = 8):
         require(is_int(workers) and workers >= 1, "workers", workers, "an integer >= 1")
+        require(is_int(chunk) and chunk >= 1, "chunk", chunk, "an integer >= 1")
+        self.chunk = int(chunk)
         self.search = search
         self.prepare = prepare if prepare is not None else (lambda env, state, params: state)
         self.finish = finish if finish is not None else (lambda env, plan, state, params: plan)
@@ -282,31 +289,34 @@ class HostPlanner(Planner):
         return (waypoints.reshape((*lead, capacity, 2)), count.reshape(lead), partial.reshape(lead))
 
     def plan_batch(self, env: Any, states: Any, params: Any, deliver: jax.Array, current: Plan) -> Plan:
+        """``current`` with a new plan wherever ``deliver`` ([B] bool) is set, from ``states`` [B]."""
         capacity = env.empty_plan().capacity
-        lead = deliver.shape
-        shapes = (jax.ShapeDtypeStruct((*lead, capacity, 2), jnp.float32), jax.ShapeDtypeStruct(lead, jnp.int32),
-                  jax.ShapeDtypeStruct(lead, jnp.bool_))
+        batch = deliver.shape[0]
+        chunk = min(self.chunk, batch)
+        shapes = (jax.ShapeDtypeStruct((chunk, capacity, 2), jnp.float32), jax.ShapeDtypeStruct((chunk,), jnp.int32),
+                  jax.ShapeDtypeStruct((chunk,), jnp.bool_))
 
-        def search(current: Plan) -> Plan:
-            problems = jax.vmap(self.prepare, in_axes=(None, 0, None))(env, states, params)
-            w, c, p = jax.pure_callback(lambda pr, d: self._run(pr, d, capacity), shapes, problems, deliver,
+        def body(carry: tuple[jax.Array, Plan]) -> tuple[jax.Array, Plan]:
+            remaining, plans = carry
+            (idx,) = jnp.nonzero(remaining, size=chunk, fill_value=batch)
+            valid = idx < batch  # padding (== batch) is gathered clipped, not searched, and dropped
+            taken = jax.tree.map(lambda x: jnp.take(x, idx, axis=0, mode="clip"), states)
+            problems = jax.vmap(self.prepare, in_axes=(None, 0, None))(env, taken, params)
+            w, c, p = jax.pure_callback(lambda pr, d: self._run(pr, d, capacity), shapes, problems, valid,
                                         vmap_method="expand_dims")
-            found = jax.vmap(lambda plan, s: self.finish(env, plan, s, params))(
-                Plan(waypoints=w, count=c, partial=p), states)
-            return jax.tree.map(lambda new, old: jnp.where(_expand(deliver, new), new, old), found, current)
+            found = jax.vmap(lambda plan, s: self.finish(env, plan, s, params))(Plan(waypoints=w, count=c, partial=p), taken)
+            plans = jax.tree.map(lambda o, r: o.at[idx].set(r.astype(o.dtype), mode="drop"), plans, found)
+            return remaining.at[idx].set(False, mode="drop"), plans
 
         # A step that delivers nothing prepares nothing and makes no callback (most steps, once a
-        # policy plans a few times an episode).
-        return jax.lax.cond(jnp.any(deliver), search, lambda current: current, current)
+        # policy plans a few times an episode); a step with a few deliveries makes one.
+        _, plans = jax.lax.while_loop(lambda carry: jnp.any(carry[0]), body, (deliver, current))
+        return plans
 
     def plan(self, env: Any, state: Any, params: Any) -> Plan:
         one = jax.tree.map(lambda x: x[None], state)
         plans = self.plan_batch(env, one, params, jnp.ones((1,), bool), jax.tree.map(lambda x: x[None], env.empty_plan()))
         return jax.tree.map(lambda x: x[0], plans)
-
-
-def _expand(mask: jax.Array, like: jax.Array) -> jax.Array:
-    return mask.reshape(mask.shape + (1,) * (like.ndim - mask.ndim))
 
 
 def grid_shortest_path_host(free: np.ndarray, start: np.ndarray, goal: np.ndarray, capacity: int

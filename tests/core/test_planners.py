@@ -57,6 +57,30 @@ def test_bfs_and_bfs_host_deliver_the_same_plans_in_batched_steps():
             np.testing.assert_array_equal(x, z)
 
 
+def test_a_host_planner_sends_only_the_delivering_environments_in_chunks():
+    from rtmr.envs.gridworld.planners import GridBFSHost
+
+    sent, searched = [], []
+
+    class Counting(GridBFSHost):
+        def __init__(self):
+            super().__init__()
+            self.chunk = 2  # fewer than a step's deliveries now and then: several callbacks a step
+            inner = self.search
+            self.search = lambda problem, capacity: (searched.append(1), inner(problem, capacity))[1]
+
+        def _run(self, problems, deliver, capacity):
+            sent.append(np.shape(deliver))
+            return super()._run(problems, deliver, capacity)
+
+    own, host = _run(None), _run(Counting())
+    for a, b in zip(own, host):
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+            np.testing.assert_array_equal(x, y)
+    assert set(sent) == {(2,)}  # every callback carries one chunk, never the batch of 8
+    assert len(searched) > len(sent) / 2 > 1  # most chunks are full; only deliveries are searched
+
+
 def test_a_host_planner_serves_a_single_step_and_its_errors_reach_the_caller():
     env, params = rtmr.make("Warehouse-v2", delay=1, view_size=8, planner="bfs-host")
     ts = env.reset(jax.random.key(0), params)
