@@ -57,7 +57,7 @@ def _compare(out: str, filters: str) -> tuple[str, str]:
 
 
 PAGES = [
-    _table("docs/results/glide/methods", f"{GLIDE} --methods freeze,avoid"),  # the methods trained so far
+    _table("docs/results/glide/methods", GLIDE),
     _table("docs/results/quick/warehouse", "--env Warehouse-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/quick/evade", "--env Evade-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/medium/warehouse", f"{V0} {MEDIUM} --seeds 0 --methods freeze,avoid,fixed-clock-20,full"),
@@ -117,6 +117,7 @@ PAGES = [
       for rp in ("0.05", "0.1")),
     _compare("docs/results/worlds/w7/full_against_freeze.md",
              f"--env Warehouse-v1 --options '{WORLDS['w7']}' {MEDIUM} --methods freeze,full --against freeze"),
+    _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/planners/astar_to_bfs.md",
              f"--env Warehouse-v2 --options '{{\"planner\": \"examples.astar:planner\"}}' --preset quick --stochastic "
              f"--episodes 512 --delay {ASTAR_D} --vs 'options={{\"planner\": \"bfs\"}}'"),
