@@ -90,12 +90,15 @@ def test_glide_v1_is_the_world_the_screen_chose():
     assert compare.world() == VERSIONS[compare.ENV] == {"view_size": 16, "num_obstacles": 10, "obstacle_clearance": 8.0}
 
 
-def test_the_initial_plan_verdict_applies_both_parts_of_its_rule(tmp_path):
+@pytest.mark.parametrize("lever", ["initial-plan", "entropy"])
+def test_a_plan_bit_levers_verdict_applies_both_parts_of_its_rule(tmp_path, lever):
     import json
 
-    ab = load_script(ROOT / "docs" / "results" / "glide" / "initial_plan.py", "glide_initial_plan")
+    ab = load_script(ROOT / "docs" / "results" / "glide" / "plan_bit.py", "glide_plan_bit")
     base = {"eval.deterministic": True, "eval.final_episodes": 2048}
-    variant = json.dumps({**base, "network.initial_plan_probability": ab.PROBABILITY}, sort_keys=True)
+    change = ab.LEVERS[lever]
+    variant = json.dumps({**base, change.key: change.value}, sort_keys=True)
+    other = next(c for name, c in ab.LEVERS.items() if name != lever)  # another lever's rows are not this one's
 
     def rows(plans, timeouts):
         return [results_row("freeze", s, 0.9 - t, timeout=t, plans=p, env="Glide-v1", preset="quick",
@@ -103,10 +106,12 @@ def test_the_initial_plan_verdict_applies_both_parts_of_its_rule(tmp_path):
 
     default = [results_row("freeze", s, 0.25, timeout=0.7, plans=0.0, env="Glide-v1", preset="quick",
                            episodes=2048, training=json.dumps(base, sort_keys=True)) for s in range(3)]
-    held = ab.verdict(str(write_results(tmp_path / "a.csv", default + rows([2.0, 1.5, 1.0], [0.02, 0.04, 0.06]))))
+    others = [results_row("freeze", s, 0.9, plans=3.0, env="Glide-v1", preset="quick", episodes=2048,
+                          training=json.dumps({**base, other.key: other.value}, sort_keys=True)) for s in range(3)]
+    held = ab.verdict(str(write_results(tmp_path / "a.csv", default + rows([2.0, 1.5, 1.0], [0.02, 0.04, 0.06]))), lever)
     assert held.splitlines()[1] == "0 | 0.00, 70.0 % | 2.00, 2.0 %" and held.endswith("the variant holds the plan bit")
-    one_seed_collapses = ab.verdict(str(write_results(tmp_path / "b.csv", default + rows([2.0, 0.9, 1.2], [0.0] * 3))))
+    one_seed_collapses = ab.verdict(str(write_results(tmp_path / "b.csv", default + rows([2.0, 0.9, 1.2], [0.0] * 3))), lever)
     assert "part 1 (every seed >= 1.0 plans): fails" in one_seed_collapses and one_seed_collapses.endswith("does not hold the plan bit")
-    timing_out = ab.verdict(str(write_results(tmp_path / "c.csv", default + rows([2.0] * 3, [0.05, 0.06, 0.07]))))
+    timing_out = ab.verdict(str(write_results(tmp_path / "c.csv", default + rows([2.0] * 3, [0.05, 0.06, 0.07]))), lever)
     assert "part 2 (mean time-outs 6.0 % <= 5 %): fails" in timing_out
-    assert ab.verdict(str(write_results(tmp_path / "d.csv", default + rows([2.0], [0.0])))).startswith("1 of 3 seeds")
+    assert ab.verdict(str(write_results(tmp_path / "d.csv", default + others + rows([2.0], [0.0]))), lever).startswith("1 of 3 seeds")

@@ -39,8 +39,8 @@ WORLDS = {
     "w7": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 16}',
 }
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
-GLIDE = ("--env Glide-v1 --options '{}' --preset quick "
-         """--training '{"eval.deterministic": true, "eval.final_episodes": 2048}'""")
+GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
+GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
 NOT_80 = "--methods freeze,avoid,fixed-clock-10,fixed-clock-20,fixed-clock-40,full"
 
 
@@ -118,6 +118,9 @@ PAGES = [
     _compare("docs/results/worlds/w7/full_against_freeze.md",
              f"--env Warehouse-v1 --options '{WORLDS['w7']}' {MEDIUM} --methods freeze,full --against freeze"),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
+    _compare("docs/results/glide/initial-plan_to_default.md",
+             f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
+             '"network.initial_plan_probability": 0.05}\''),
     _compare("docs/results/planners/astar_to_bfs.md",
              f"--env Warehouse-v2 --options '{{\"planner\": \"examples.astar:planner\"}}' --preset quick --stochastic "
              f"--episodes 512 --delay {ASTAR_D} --vs 'options={{\"planner\": \"bfs\"}}'"),
