@@ -19,8 +19,21 @@ import sys
 from typing import NamedTuple
 
 HERE = pathlib.Path(__file__).parent
-sys.path.insert(0, str(HERE))
-from compare import ENV, EVALUATION, PRESET, SEEDS  # noqa: E402  (the comparison's preset, one place)
+
+
+def _comparison():
+    """The Glide comparison's script beside this one, loaded by path under its own name (a bare
+    ``import compare`` can find another ``compare`` module first, e.g. bench/compare.py)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("glide_compare", HERE / "compare.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_c = _comparison()
+ENV, EVALUATION, PRESET, SEEDS = _c.ENV, _c.EVALUATION, _c.PRESET, _c.SEEDS  # the comparison's preset, one place
 
 METHOD = "freeze"
 #: The rule's parts: every seed's plans an episode at least this, and the seeds' mean time-outs at most this.
