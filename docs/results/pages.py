@@ -133,6 +133,7 @@ SCRIPTS = {
     "docs/results/status.md": ("docs/results/status.py", "status"),
     "docs/results/navix/table.md": ("docs/results/navix/run.py", "table"),
     "docs/results/delays/table.md": ("docs/results/delays/robustness.py", "table"),
+    "docs/results/glide/planner_to_default.md": ("docs/results/glide/compare.py", "table"),
 }
 
 #: Pages that cannot be made from docs/results/runs.csv, and why.
