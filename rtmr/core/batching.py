@@ -41,18 +41,32 @@ def map_where(
     Returns:
         pytree like ``outputs``.
     """
+    batched_fn = jax.vmap(fn)
+    return map_where_chunks(lambda taken, valid: batched_fn(taken), mask, inputs, outputs, chunk)
+
+
+def map_where_chunks(
+    fn: Callable[[Any, jax.Array], Any],
+    mask: jax.Array,
+    inputs: Any,
+    outputs: Any,
+    chunk: int,
+) -> Any:
+    """``map_where`` with ``fn`` given a whole chunk at once: ``fn(inputs [c], valid [c] bool)``
+    returns outputs [c], ``c = min(chunk, B)``; ``valid`` is False on the padding of a chunk that is
+    not full (its inputs are a clipped copy; its outputs are dropped). For a function that must see
+    the chunk as one batch, e.g. one host callback a chunk (``rtmr.core.planner.HostPlanner``)."""
     if chunk < 1:
         raise ValueError(f"chunk={chunk} is not allowed: chunk must be an integer >= 1")
     batch = mask.shape[0]
     chunk = min(chunk, batch)
-    batched_fn = jax.vmap(fn)
 
     def body(carry):
         remaining, out = carry
         (idx,) = jnp.nonzero(remaining, size=chunk, fill_value=batch)
         # Padding indices (== batch) are clipped for the gather and dropped by the scatter.
         taken = jax.tree.map(lambda x: jnp.take(x, idx, axis=0, mode="clip"), inputs)
-        result = batched_fn(taken)
+        result = fn(taken, idx < batch)
         out = jax.tree.map(lambda o, r: o.at[idx].set(r.astype(o.dtype), mode="drop"), out, result)
         remaining = remaining.at[idx].set(False, mode="drop")
         return remaining, out

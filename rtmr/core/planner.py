@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from rtmr.core.batching import map_where_chunks
 from rtmr.core.validation import is_int, require
 
 # Neighbour offsets (dx, dy), in the order the back-trace prefers them.
@@ -244,9 +245,9 @@ class HostPlanner(Planner):
     A host planner must be a pure function of its problem, so a run's metrics are reproducible.
 
     Only the delivering environments are prepared and sent to the host: their indices are
-    compacted into chunks of ``chunk`` (``jnp.nonzero(size=chunk)``, as ``map_where`` does for a
-    JAX planner), one callback a chunk, so a step with a few deliveries copies a few problems, not
-    the whole batch's, and a step with none makes no callback.
+    compacted into chunks of ``chunk`` by ``rtmr.core.batching.map_where_chunks`` (the loop
+    ``map_where`` runs for a JAX planner), one callback a chunk, so a step with a few deliveries
+    copies a few problems, not the whole batch's, and a step with none makes no callback.
     """
 
     def __init__(self, search: Callable[[Any, int], tuple[Any, Any, Any]], prepare: Callable | None = None,
@@ -291,27 +292,19 @@ class HostPlanner(Planner):
     def plan_batch(self, env: Any, states: Any, params: Any, deliver: jax.Array, current: Plan) -> Plan:
         """``current`` with a new plan wherever ``deliver`` ([B] bool) is set, from ``states`` [B]."""
         capacity = env.empty_plan().capacity
-        batch = deliver.shape[0]
-        chunk = min(self.chunk, batch)
+        chunk = min(self.chunk, deliver.shape[0])
         shapes = (jax.ShapeDtypeStruct((chunk, capacity, 2), jnp.float32), jax.ShapeDtypeStruct((chunk,), jnp.int32),
                   jax.ShapeDtypeStruct((chunk,), jnp.bool_))
 
-        def body(carry: tuple[jax.Array, Plan]) -> tuple[jax.Array, Plan]:
-            remaining, plans = carry
-            (idx,) = jnp.nonzero(remaining, size=chunk, fill_value=batch)
-            valid = idx < batch  # padding (== batch) is gathered clipped, not searched, and dropped
-            taken = jax.tree.map(lambda x: jnp.take(x, idx, axis=0, mode="clip"), states)
+        def search(taken: Any, valid: jax.Array) -> Plan:  # one chunk of delivering states; padding not searched
             problems = jax.vmap(self.prepare, in_axes=(None, 0, None))(env, taken, params)
             w, c, p = jax.pure_callback(lambda pr, d: self._run(pr, d, capacity), shapes, problems, valid,
                                         vmap_method="expand_dims")
-            found = jax.vmap(lambda plan, s: self.finish(env, plan, s, params))(Plan(waypoints=w, count=c, partial=p), taken)
-            plans = jax.tree.map(lambda o, r: o.at[idx].set(r.astype(o.dtype), mode="drop"), plans, found)
-            return remaining.at[idx].set(False, mode="drop"), plans
+            return jax.vmap(lambda plan, s: self.finish(env, plan, s, params))(Plan(waypoints=w, count=c, partial=p), taken)
 
         # A step that delivers nothing prepares nothing and makes no callback (most steps, once a
         # policy plans a few times an episode); a step with a few deliveries makes one.
-        _, plans = jax.lax.while_loop(lambda carry: jnp.any(carry[0]), body, (deliver, current))
-        return plans
+        return map_where_chunks(search, deliver, states, current, chunk)
 
     def plan(self, env: Any, state: Any, params: Any) -> Plan:
         one = jax.tree.map(lambda x: x[None], state)
