@@ -115,3 +115,23 @@ def test_a_plan_bit_levers_verdict_applies_both_parts_of_its_rule(tmp_path, leve
     timing_out = ab.verdict(str(write_results(tmp_path / "c.csv", default + rows([2.0] * 3, [0.05, 0.06, 0.07]))), lever)
     assert "part 2 (mean time-outs 6.0 % <= 5 %): fails" in timing_out
     assert ab.verdict(str(write_results(tmp_path / "d.csv", default + others + rows([2.0], [0.0]))), lever).startswith("1 of 3 seeds")
+
+
+def test_confirm_stops_a_world_at_a_clear_seed_0_failure_and_passes_its_preset_to_every_run(monkeypatch):
+    confirm = load_script(ROOT / "docs" / "results" / "worlds" / "confirm.py", "worlds_confirm")
+    commands = []
+    monkeypatch.setattr(confirm.subprocess, "run", lambda command, check: commands.append(command))
+    # A learned Freeze that collides as the paper's but times out in 30 % of episodes: part 4 fails by 25 points.
+    monkeypatch.setattr(confirm, "means", lambda out, seeds: {"freeze": {"success": 45.0, "collision": 25.0,
+                                                                          "timeout": 30.0, "plans": 1.0}})
+    monkeypatch.setattr("sys.argv", ["confirm.py", "Warehouse-v2", "out", "--options", "view_size=8",
+                                     "--preset", "paper", "--initial-plan-probability", "0.05"])
+    assert confirm.main() == 1
+    assert commands == [["rtmr", "reproduce", "--env", "Warehouse-v2", "--preset", "paper", "--methods", "freeze",
+                         "--seeds", "1", "--out", "out", "--initial-plan-probability", "0.05",
+                         "--options", "view_size=8"]]
+    judged = confirm.parts({"freeze": {"success": 70.0, "collision": 30.0, "timeout": 0.0},
+                            "avoid": {"success": 75.0, "collision": 24.0, "timeout": 1.0},
+                            "fixed-clock-20": {"success": 96.5, "collision": 3.0, "timeout": 0.5}})
+    assert [ok for ok, _ in judged.values()] == [True, True, False, True, True, True]
+    assert judged["3 Fixed (20) succeeds in 80-95 %"] == (False, 1.5)

@@ -1,9 +1,10 @@
 """Confirm a shortlisted world by training (#31 item 4), with the training criterion written in
 README.md ("The grid screen and its criterion") before any grid world ran.
 
-    python docs/results/worlds/confirm.py ENV OUT --options NAME=VALUE ... [rtmr train flags]
+    python docs/results/worlds/confirm.py ENV OUT --options NAME=VALUE ... [--preset P] [rtmr train flags]
 
-Runs, one at a time (``rtmr reproduce`` at the medium preset, resuming whatever OUT holds): seed 0
+Runs, one at a time (``rtmr reproduce`` at the medium preset unless ``--preset`` names another,
+resuming whatever OUT holds): seed 0
 of Freeze, then Avoid, then Fixed (20); a part that fails on seed 0 by more than 1 point ends the
 world there (the W7 rule); otherwise seeds 1-2 of all three, and the 3-seed means decide. Prints
 each decision; the runs stay in OUT (their rows in OUT/<env>/runs.csv) for the results table.
@@ -59,8 +60,9 @@ def means(out: str, seeds: tuple[int, ...]) -> dict[str, dict[str, float]]:
     return got
 
 
-def train(env: str, out: str, options: list[str], method: str, seeds: int, flags: list[str] = ()) -> None:
-    command = ["rtmr", "reproduce", "--env", env, "--preset", "medium", "--methods", method, "--seeds", str(seeds),
+def train(env: str, out: str, options: list[str], method: str, seeds: int, flags: list[str] = (),
+          preset: str = "medium") -> None:
+    command = ["rtmr", "reproduce", "--env", env, "--preset", preset, "--methods", method, "--seeds", str(seeds),
                "--out", out, *flags, "--options", *options]
     print("$", " ".join(command), flush=True)
     subprocess.run(command, check=True)
@@ -81,16 +83,17 @@ def main() -> int:
     parser.add_argument("env")
     parser.add_argument("out")
     parser.add_argument("--options", nargs="*", default=[])
+    parser.add_argument("--preset", default="medium", help="the criterion's preset is medium; paper is choice (a)")
     args, flags = parser.parse_known_args()
     for method in METHODS:  # seed 0, stopping at a clear failure
-        train(args.env, args.out, args.options, method, 1, flags)
+        train(args.env, args.out, args.options, method, 1, flags, args.preset)
         judged = report("seed 0", means(args.out, (0,)))
         clear = [n for n, (ok, short) in judged.items() if not ok and short > MARGIN]
         if clear:
             print(f"world fails on seed 0: {'; '.join(clear)}", flush=True)
             return 1
     for method in METHODS:
-        train(args.env, args.out, args.options, method, 3, flags)
+        train(args.env, args.out, args.options, method, 3, flags, args.preset)
     judged = report("seeds 0-2", means(args.out, (0, 1, 2)))
     failed = [n for n, (ok, _) in judged.items() if not ok]
     print("world passes" if not failed else f"world fails on 3 seeds: {'; '.join(failed)}", flush=True)
