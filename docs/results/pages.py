@@ -121,6 +121,8 @@ PAGES = [
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
              '"network.initial_plan_probability": 0.05}\''),
+    _compare("docs/results/glide/entropy_to_default.md",
+             f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, \"ppo.entropy_cost\": 0.01}}'"),
     _compare("docs/results/planners/astar_to_bfs.md",
              f"--env Warehouse-v2 --options '{{\"planner\": \"examples.astar:planner\"}}' --preset quick --stochastic "
              f"--episodes 512 --delay {ASTAR_D} --vs 'options={{\"planner\": \"bfs\"}}'"),

@@ -6,7 +6,7 @@ change, paired by seed with the default Freeze runs, judged by the same two part
     python docs/results/glide/plan_bit.py LEVER --render  # publishes the rows and judges them
 
 LEVER: initial-plan (``--initial-plan-probability 0.05``, run 2026-12-21: fails) or entropy
-(``--entropy-cost 0.01``). Runs go to results/glide/<lever>/; the rows to docs/results/runs.csv;
+(``--entropy-cost 0.01``, run 2026-12-21: fails). Runs go to results/glide/<lever>/; the rows to docs/results/runs.csv;
 the paired page (<lever>_to_default.md) through docs/results/pages.py.
 """
 
