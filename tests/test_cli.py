@@ -11,6 +11,8 @@ def test_help_lists_every_subcommand():
     assert out.returncode == 0
     for name in ("demo", "render", "curves", "train", "evaluate", "reproduce", "compare", "table", "analyze", "screen"):
         assert name in out.stdout
+    # What a user reads: each subcommand's summary, not notes on how rtmr.cli wires it.
+    assert "rtmr.cli" not in out.stdout and "hands" not in out.stdout
 
 
 def test_demo_shows_request_wait_and_delivery():

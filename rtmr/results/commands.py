@@ -59,9 +59,8 @@ def train(argv: list[str]) -> None:
 
 
 def train_command() -> None:
-    """Train a policy with PPO and the delay curriculum; writes a run folder (rtmr train --help).
-
-    The entry ``rtmr --help`` lists. ``rtmr.cli`` hands ``rtmr train ARGS`` to ``train`` before tyro
-    sees them, because the defaults depend on ``--preset``; called directly, this trains the
-    ``quick`` preset's defaults."""
+    """Train a policy with PPO and the delay curriculum; writes a run folder (rtmr train --help)."""
+    # The entry ``rtmr --help`` lists (tyro shows this docstring whole, so the note is here):
+    # ``rtmr.cli`` hands ``rtmr train ARGS`` to ``train`` before tyro sees them, because the
+    # defaults depend on ``--preset``; called directly, this trains the ``quick`` preset's defaults.
     train([])

@@ -83,7 +83,6 @@ def main(argv: list[str]) -> None:
 
 
 def reproduce() -> None:
-    """Train, evaluate and tabulate every method for every seed; resumable (rtmr reproduce --help).
-
-    The entry ``rtmr --help`` lists; ``rtmr.cli`` hands ``rtmr reproduce ARGS`` to ``main``."""
+    """Train, evaluate and tabulate every method for every seed; resumable (rtmr reproduce --help)."""
+    # The entry ``rtmr --help`` lists; ``rtmr.cli`` hands ``rtmr reproduce ARGS`` to ``main``.
     main([])
