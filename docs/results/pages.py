@@ -38,6 +38,11 @@ WORLDS = {
     "w6": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96}',
     "w7": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 16}',
 }
+#: The grid's shortlisted Warehouse-v2 worlds (docs/results/worlds/README.md, "The Warehouse grid").
+GRID_WORLDS = {
+    "g8": '{"obstacle_clearance": 8, ' + FLOOR + ', "view_size": 8}',
+    "g8b": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 8}',
+}
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
 GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
@@ -117,6 +122,10 @@ PAGES = [
       for rp in ("0.05", "0.1")),
     _compare("docs/results/worlds/w7/full_against_freeze.md",
              f"--env Warehouse-v1 --options '{WORLDS['w7']}' {MEDIUM} --methods freeze,full --against freeze"),
+    *(_compare(f"docs/results/worlds/{world}_medium_to_paper.md",
+               f"--env Warehouse-v2 --options '{GRID_WORLDS[world]}' {MEDIUM} --training '{{}}' --methods freeze "
+               "--vs preset=paper")
+      for world in ("g8",)),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
