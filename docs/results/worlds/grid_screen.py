@@ -29,7 +29,17 @@ GRIDS = {
                            "start_distance": [48.0, 96.0]}),
     # written in ../glide/README.md, before the screen
     "glide": ("Glide-v0", {"view_size": [32, 16], "num_obstacles": [10, 16, 20], "obstacle_clearance": [16.0, 8.0]}),
+    # README.md, "If G8b fails too: a paper-scale grid screen", written before G8b's result
+    "warehouse-paper": ("Warehouse-v2", {"view_size": [4, 6, 8], "robot_routes": ["floor"],
+                                         "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
 }
+
+#: Stand-ins screened beside the judged ones, per family (shown, never judged).
+SHOWN = {"warehouse-paper": ["safe-freeze"]}
+
+
+def standins(family: str) -> list[str]:
+    return [STANDINS[0], *SHOWN.get(family, []), *STANDINS[1:]]
 
 #: The shortlist rule (README.md), in percent and plans: each training threshold moved by the
 #: stand-in's measured bias; and the mean biases that order the shortlist.
@@ -71,7 +81,7 @@ def screen(family: str, episodes: int) -> dict:
         groups.setdefault(static_key(env, c), []).append(c)
     for members in groups.values():
         t0 = time.monotonic()
-        got = run_worlds([(c, STANDINS) for c in members], env, DELAY, episodes)
+        got = run_worlds([(c, standins(family)) for c in members], env, DELAY, episodes)
         for c, r in zip(members, got):
             saved["worlds"][key(c)] = r
         HERE.mkdir(exist_ok=True)
@@ -111,22 +121,29 @@ def render(family: str, saved: dict) -> str:
         j = judge(family, r)
         options = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in c.items())
         f, a, x = r["freeze"], r["avoid"], r["fixed-clock-20"]
+        models = [f, *(r[m] for m in SHOWN.get(family, []))]
         rows.append([options, f"{r['no-obstacles']['plans']:.2f}",
-                     f"{100 * f['success']:.1f} / {100 * f['collision']:.1f} ({100 * f['collision_waiting']:.1f}) / {f['plans']:.2f}",
+                     *(f"{100 * m['success']:.1f} / {100 * m['collision']:.1f} ({100 * m['collision_waiting']:.1f}) / "
+                       f"{m['plans']:.2f}" for m in models),
                      f"{100 * a['success']:.1f} / {100 * a['collision']:.1f} / {a['plans']:.2f}",
                      f"{100 * x['success']:.1f} / {100 * x['collision']:.1f} / {x['plans']:.2f}",
                      f"{j['worst_timeout']:.1f}", " ".join(p if ok else f"~~{p}~~" for p, ok in j["parts"].items()),
                      f"{j['distance']:.1f}" if j["shortlisted"] else ""])
         if j["shortlisted"]:
             short.append((j["distance"], -c["view_size"], options))
-    header = ["world", "fewest plans (no obstacles)", "Freeze: success / collision (while waiting) % / plans",
+    from rtmr.analysis.screen import LABELS
+
+    freeze = ["Freeze: success / collision (while waiting) % / plans",
+              *(f"{LABELS[m]} (shown, not judged)" for m in SHOWN.get(family, []))]
+    header = ["world", "fewest plans (no obstacles)", *freeze,
               "Avoid", "Fixed (20)", "worst time-out %", "parts (struck: fails)", "distance"]
     intro = (f"{env}, δ = {saved['delay']}, {saved['episodes']} protocol episodes per stand-in, no training "
              f"(`python docs/results/worlds/grid_screen.py {family}`); the rule and the order: "
-             + ("../glide/README.md" if family == "glide" else "README.md, \"The grid screen and its criterion\"")
+             + {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\""}.get(
+                 family, "README.md, \"The grid screen and its criterion\"")
              + ". Shortlist in training order: "
              + ("; ".join(f"{i + 1}. `{o}` ({d:.1f})" for i, (d, _, o) in enumerate(sorted(short))) or "none") + ".")
-    return markdown(header, rows, [False] + [True] * 5 + [False, True], intro=intro)
+    return markdown(header, rows, [False] + [True] * (4 + len(freeze)) + [False, True], intro=intro)
 
 
 def main() -> None:
