@@ -125,7 +125,7 @@ PAGES = [
     *(_compare(f"docs/results/worlds/{world}_medium_to_paper.md",
                f"--env Warehouse-v2 --options '{GRID_WORLDS[world]}' {MEDIUM} --training '{{}}' --methods freeze "
                "--vs preset=paper")
-      for world in ("g8",)),
+      for world in ("g8", "g8b")),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
