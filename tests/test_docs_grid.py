@@ -72,7 +72,7 @@ def load_script(path: pathlib.Path, name: str):
         sys.path.remove(str(path.parent))
 
 
-@pytest.mark.parametrize("family", ["warehouse", "evade", "glide"])
+@pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper"])
 def test_a_published_grid_screen_page_is_what_its_rule_makes_of_its_measurements(family):
     import json
 
@@ -135,3 +135,22 @@ def test_confirm_stops_a_world_at_a_clear_seed_0_failure_and_passes_its_preset_t
                             "fixed-clock-20": {"success": 96.5, "collision": 3.0, "timeout": 0.5}})
     assert [ok for ok, _ in judged.values()] == [True, True, False, True, True, True]
     assert judged["3 Fixed (20) succeeds in 80-95 %"] == (False, 1.5)
+
+
+def test_the_paper_scale_rule_judges_the_freeze_stand_in_with_its_paper_scale_bias_and_only_shows_safe_freeze():
+    screen = load_script(ROOT / "docs" / "results" / "worlds" / "grid_screen.py", "grid_screen")
+    assert screen.standins("warehouse-paper") == ["freeze", "safe-freeze", "avoid", "fixed-clock-20", "no-obstacles"]
+    assert screen.standins("warehouse") == screen.STANDINS
+
+    def world(freeze_collision, safe_collision):
+        rates = {"success": 0.0, "collision": 0.0, "collision_waiting": 0.0, "timeout": 0.0, "plans": 2.5}
+        return {"freeze": {**rates, "success": 1 - freeze_collision, "collision": freeze_collision},
+                "safe-freeze": {**rates, "success": 1 - safe_collision, "collision": safe_collision},
+                "avoid": {**rates, "success": 0.85, "collision": freeze_collision - 0.08},
+                "fixed-clock-20": {**rates, "success": 0.9, "collision": 0.1}, "no-obstacles": {**rates, "success": 1.0}}
+
+    # A Freeze stand-in hit in 30 % passes S2 at the paper's scale (>= 29.8 %), whatever safe-freeze does;
+    # at 28 % it fails there, though it would pass the medium rule (>= 20.4 %).
+    assert screen.judge("warehouse-paper", world(0.30, 0.01))["shortlisted"]
+    assert not screen.judge("warehouse-paper", world(0.28, 0.40))["parts"]["S2"]
+    assert screen.judge("warehouse", world(0.28, 0.40))["parts"]["S2"]

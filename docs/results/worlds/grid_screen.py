@@ -50,6 +50,12 @@ RULES = {
     "evade": {"min_plans": 2.0, "freeze_collision": 29.6, "freeze_success": 71.1, "avoid_minus_freeze": -4.7,
               "fixed_success": (74.7, 95.7), "timeout": 10.0,
               "anchor": {"freeze_collision": (12.2, 25.6), "fixed_success": (-2.3, 89.6)}},
+    # The Freeze thresholds moved by the Freeze stand-in's bias at the paper's scale (stand-in − the
+    # paper-scale Freeze of seed 0, points; README.md, "If G8b fails too"): collisions +9.77 (G8),
+    # +10.79 (G8b); success -5.18, -6.20. Avoid's and Fixed (20)'s medium biases, as in "warehouse".
+    "warehouse-paper": {"min_plans": 2.0, "freeze_collision": 29.8, "freeze_success": 74.8,
+                        "avoid_minus_freeze": -7.2, "fixed_success": (77.3, 98.9), "timeout": 10.0,
+                        "anchor": {"freeze_collision": (10.3, 32.0), "fixed_success": (0.6, 90.3)}},
     # no trained Glide run measures a bias: the training criterion's thresholds as they are
     "glide": {"min_plans": 2.0, "freeze_collision": 20.0, "freeze_success": 80.0, "avoid_minus_freeze": 0.0,
               "fixed_success": (80.0, 95.0), "timeout": 10.0,
