@@ -2,7 +2,7 @@
 its criterion"; Glide's in ../glide/README.md), measured by scripted stand-ins, judged by the
 shortlist rule written there before any of them ran, and ordered for training.
 
-    python docs/results/worlds/grid_screen.py warehouse   # or evade, glide; [--episodes 1024]
+    python docs/results/worlds/grid_screen.py warehouse   # or evade, glide, warehouse-paper; [--episodes 1024]
 
 Writes ``grid/<env>.json`` (every world's stand-in metrics; saved after each compiled group, so an
 interrupted screen resumes where it stopped) and ``grid/<env>.md`` (every candidate, each part of
