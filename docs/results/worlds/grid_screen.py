@@ -34,6 +34,9 @@ GRIDS = {
                                          "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
 }
 
+#: Where each family's rule is written, when not in README.md's "The grid screen and its criterion".
+RULE_PAGES = {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\""}
+
 #: Stand-ins screened beside the judged ones, per family (shown, never judged).
 SHOWN = {"warehouse-paper": ["safe-freeze"]}
 
@@ -116,6 +119,7 @@ def judge(family: str, r: dict) -> dict:
 
 
 def render(family: str, saved: dict) -> str:
+    from rtmr.analysis.screen import LABELS
     from rtmr.results.report import markdown
 
     env = saved["env"]
@@ -137,16 +141,13 @@ def render(family: str, saved: dict) -> str:
                      f"{j['distance']:.1f}" if j["shortlisted"] else ""])
         if j["shortlisted"]:
             short.append((j["distance"], -c["view_size"], options))
-    from rtmr.analysis.screen import LABELS
-
     freeze = ["Freeze: success / collision (while waiting) % / plans",
               *(f"{LABELS[m]} (shown, not judged)" for m in SHOWN.get(family, []))]
     header = ["world", "fewest plans (no obstacles)", *freeze,
               "Avoid", "Fixed (20)", "worst time-out %", "parts (struck: fails)", "distance"]
     intro = (f"{env}, δ = {saved['delay']}, {saved['episodes']} protocol episodes per stand-in, no training "
              f"(`python docs/results/worlds/grid_screen.py {family}`); the rule and the order: "
-             + {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\""}.get(
-                 family, "README.md, \"The grid screen and its criterion\"")
+             + RULE_PAGES.get(family, "README.md, \"The grid screen and its criterion\"")
              + ". Shortlist in training order: "
              + ("; ".join(f"{i + 1}. `{o}` ({d:.1f})" for i, (d, _, o) in enumerate(sorted(short))) or "none") + ".")
     return markdown(header, rows, [False] + [True] * (4 + len(freeze)) + [False, True], intro=intro)
