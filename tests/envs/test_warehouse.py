@@ -120,9 +120,10 @@ def test_robot_picks_a_new_station_on_arrival_and_keeps_moving():
     assert int(obstacles.destination[0]) == 0
 
 
-@pytest.mark.parametrize("routes", ["lanes", "floor"])
+@pytest.mark.parametrize("routes", ["lanes", "floor", "narrow"])
 def test_robots_stay_on_their_roads_and_move_one_unit_every_step(routes, warehouse):
-    env = warehouse[0] if routes == "lanes" else Warehouse(robot_routes=routes)
+    env = {"lanes": warehouse[0], "floor": Warehouse(robot_routes="floor"),
+           "narrow": Warehouse(robot_routes="floor", aisle_width=8)}[routes]
     params = env.default_params()
     move = jax.jit(jax.vmap(env.move_obstacles, in_axes=(0, 0, None)))
     init = jax.jit(jax.vmap(env.init, in_axes=(0, None)))
@@ -147,7 +148,7 @@ def test_robots_stay_on_their_roads_and_move_one_unit_every_step(routes, warehou
     off_lanes = (visited & ~lanes).sum() / visited.sum()
     if routes == "lanes":
         assert off_lanes == 0
-    else:  # they drive all over the floor, into what is out of every robot's way on the lanes floor
+    elif routes == "floor":  # they drive all over the floor, into what is out of every robot's way on the lanes floor
         assert off_lanes > 0.5, off_lanes
         assert (visited & floor_lib.out_of_the_way(floor_lib.default_floor())).sum() > 500
 
@@ -173,6 +174,41 @@ def test_the_lanes_leave_safe_floor_beside_them_and_the_open_floor_none():
     assert (open_floor.stations % 8 == 0).all() and len(open_floor.stations) > 200
     with pytest.raises(ConfigError, match="robot_routes"):
         Warehouse(robot_routes="aisles")
+
+
+@pytest.mark.parametrize("aisle", [16, 14, 12, 10, 8])
+def test_narrower_aisles_keep_the_shelf_blocks_and_leave_less_floor(aisle):
+    import scipy.ndimage
+
+    m = floor_lib.shelf_measures(aisle)
+    assert m["left"] + 6 * m["aisle_v"] + 5 * m["shelf_w"] + m["right"] == 160
+    assert m["top"] + 4 * m["aisle_h"] + 3 * m["shelf_h"] + m["bottom"] == 160
+    assert (m["aisle_v"], m["aisle_h"]) == (aisle, aisle + 2)
+    floor = floor_lib.open_floor(aisle)
+    inner = floor.walls[m["top"] // 2 : 80 - m["bottom"] // 2, m["left"] // 2 : 80 - m["right"] // 2]
+    assert not inner[0].any() and not inner[:, 0].any(), "the boundary wall's inner edge is an aisle"
+    _, blocks = scipy.ndimage.label(inner)
+    assert blocks == 15
+    # across a shelf row, the free runs between the blocks are the vertical aisles, A units wide
+    row = floor.walls[(m["top"] + m["aisle_h"] + m["shelf_h"] // 2) // 2]
+    labels, n = scipy.ndimage.label(~row)
+    runs = np.bincount(labels)[1:]
+    assert (2 * runs == aisle).all() and len(runs) == 6
+    # a robot and the agent fit side by side in the narrowest aisle: robot centres 4 units apart
+    xs = np.flatnonzero(floor.roads[2 * ((m["top"] + m["aisle_h"] + m["shelf_h"] // 2) // 2)])
+    assert xs.size and all(np.ptp(g) >= 4 for g in np.split(xs, np.flatnonzero(np.diff(xs) > 1) + 1))
+    default = floor_lib.open_floor()
+    assert (floor.walls.sum() > default.walls.sum()) == (aisle < 16)
+
+
+def test_aisle_width_is_checked_and_belongs_to_the_default_floor():
+    env = Warehouse(robot_routes="floor", aisle_width=8)
+    assert env.floor.roads.sum() < Warehouse(robot_routes="floor").floor.roads.sum() * 0.5
+    for bad in (6, 9, 18, 12.0):
+        with pytest.raises(ConfigError, match="aisle_width"):
+            Warehouse(aisle_width=bad)
+    with pytest.raises(ConfigError, match="aisle_width.*custom layout"):
+        Warehouse(layout=CORRIDOR, stations=((6, 4), (42, 4)), aisle_width=12)
 
 
 def test_invariants_over_random_episodes(warehouse):

@@ -32,13 +32,17 @@ GRIDS = {
     # README.md, "If G8b fails too: a paper-scale grid screen", written before G8b's result
     "warehouse-paper": ("Warehouse-v2", {"view_size": [4, 6, 8], "robot_routes": ["floor"],
                                          "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
+    # README.md, "Denser floors", written before the option existed
+    "warehouse-aisles": ("Warehouse-v2", {"aisle_width": [12, 8], "view_size": [4, 6, 8], "robot_routes": ["floor"],
+                                          "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
 }
 
 #: Where each family's rule is written, when not in README.md's "The grid screen and its criterion".
-RULE_PAGES = {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\""}
+RULE_PAGES = {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\"",
+              "warehouse-aisles": "README.md, \"Denser floors\""}
 
 #: Stand-ins screened beside the judged ones, per family (shown, never judged).
-SHOWN = {"warehouse-paper": ["safe-freeze"]}
+SHOWN = {"warehouse-paper": ["safe-freeze"], "warehouse-aisles": ["safe-freeze"]}
 
 
 def standins(family: str) -> list[str]:
@@ -64,6 +68,9 @@ RULES = {
               "fixed_success": (80.0, 95.0), "timeout": 10.0,
               "anchor": {"freeze_collision": (0.0, 32.0), "fixed_success": (0.0, 90.3)}},
 }
+
+
+RULES["warehouse-aisles"] = RULES["warehouse-paper"]  # README.md, "Denser floors": the paper-scale rule unchanged
 
 
 def cells(family: str) -> list[dict]:

@@ -2,7 +2,7 @@
 
 Observation: [N, N, 5] uint8 egocentric image (obstacles, previous obstacles, goal, walls, plan).
 Action: the five controls (Up, Down, Right, Left, Stay), 2 units per step.
-Walls: shelves in rows and aisles plus the boundary (``rtmr.envs.warehouse.layout``).
+Walls: shelves in rows and aisles plus the boundary (``rtmr.envs.warehouse.layout``; ``aisle_width``).
 Obstacles: K agent-sized robots driving continuously between stations, 1 unit per step, never
 through shelves (``rtmr.envs.warehouse.robots``): along the aisles' centre lanes (``robot_routes=
 "lanes"``, the default) or anywhere on the floor (``"floor"``).
@@ -59,6 +59,7 @@ class Warehouse(GridWorld):
         start_candidates: int = 64,
         plan_view: str = "line",
         robot_routes: str = "lanes",
+        aisle_width: int = floor_lib.AISLE_WIDTH,
     ):
         """
         Args:
@@ -72,12 +73,19 @@ class Warehouse(GridWorld):
                 lines (62 stations on them), or ``"floor"``, shortest routes between stations all
                 over the floor (``layout.open_floor``). A custom ``layout``'s robots always drive
                 wherever they fit.
+            aisle_width: the default floor's vertical aisles in units (cross aisles 2 wider), even,
+                8-16; narrower aisles mean wider shelves and the same robots on less floor
+                (``layout.shelf_measures``). Only for the default floor.
         """
         require(robot_routes in ROBOT_ROUTES, "robot_routes", robot_routes, f"one of {', '.join(ROBOT_ROUTES)}")
         self.robot_routes = robot_routes
+        self.aisle_width = aisle_width
         if layout is None:
-            floor = floor_lib.default_floor() if robot_routes == "lanes" else floor_lib.open_floor()
+            build = floor_lib.default_floor if robot_routes == "lanes" else floor_lib.open_floor
+            floor = build(aisle_width)
         else:
+            require(aisle_width == floor_lib.AISLE_WIDTH, "aisle_width", aisle_width,
+                    f"{floor_lib.AISLE_WIDTH} (the default) with a custom layout, whose walls are its own")
             floor = floor_lib.custom_floor(geometry.parse_layout(layout), stations)
         floor_lib.check_floor(floor, num_obstacles)
         super().__init__(floor.walls, num_obstacles, view_size, plan_capacity, plan_resolution, start_candidates, plan_view)

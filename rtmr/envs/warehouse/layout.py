@@ -1,7 +1,9 @@
 """The warehouse floor, built in numpy at construction: shelves, robot lanes, stations, routes.
 
 Default floor (160 × 160 units): a one-cell boundary wall and 5 × 3 shelf blocks of 12 × 28
-units, separated by 16-unit vertical aisles and 18-unit cross aisles. The robots drive on lanes
+units, separated by 16-unit vertical aisles and 18-unit cross aisles. ``aisle_width`` A (even, 8
+to 16) narrows the aisles to A and A + 2 units and widens the blocks to the largest even measures
+that fit; the remainder (under 10 units) thickens the boundary wall, so A = 16 is the default. The robots drive on lanes
 along the centre line of every aisle (a grid of 6 vertical and 4 horizontal lanes, joined at the
 crossings); their *stations* (task locations) are the 24 lane crossings and the middle of every
 lane segment between two crossings (62 in all). A lane leaves 6 or 7 units of floor on either
@@ -34,9 +36,10 @@ ROBOT_HALF = 2  # robots are agent-sized, 4 × 4 units (Table 4)
 # Default floor, in world units.
 _WORLD = 160
 _BORDER = 2
-_SHELF_W, _SHELF_H = 12, 28
-_AISLE_V, _AISLE_H = 16, 18
 _COLUMNS, _ROWS = 5, 3
+#: The default vertical aisles' width (cross aisles are 2 units wider); the narrowest in which a
+#: robot and the agent pass side by side.
+AISLE_WIDTH, MIN_AISLE_WIDTH = 16, 8
 
 
 @dataclass(frozen=True)
@@ -48,24 +51,51 @@ class Floor:
     stations: np.ndarray  # [D, 2] int32 (x, y) robot destinations on the roads
 
 
-def default_floor() -> Floor:
+def shelf_measures(aisle_width: int = AISLE_WIDTH) -> dict[str, int]:
+    """The default floor's measures (world units) for vertical aisles of ``aisle_width``: aisles
+    ``aisle_v``, ``aisle_h``, shelf blocks ``shelf_w`` × ``shelf_h``, and the boundary wall on each
+    side (``left``, ``right``, ``top``, ``bottom``; the remainder of the largest even blocks that
+    fit goes to the right and bottom first)."""
+    require(isinstance(aisle_width, int) and aisle_width % CELL == 0 and MIN_AISLE_WIDTH <= aisle_width <= AISLE_WIDTH,
+            "aisle_width", aisle_width, f"an even number of units from {MIN_AISLE_WIDTH} (a robot and the agent "
+            f"pass side by side) to {AISLE_WIDTH} (the default floor)")
+    inner = _WORLD - 2 * _BORDER
+    out = {"aisle_v": aisle_width, "aisle_h": aisle_width + 2}
+    for side, aisle, n, (a, b) in (("shelf_w", out["aisle_v"], _COLUMNS, ("left", "right")),
+                                   ("shelf_h", out["aisle_h"], _ROWS, ("top", "bottom"))):
+        shelf = (inner - (n + 1) * aisle) // n // CELL * CELL
+        rest = inner - (n + 1) * aisle - n * shelf  # even, < n * CELL
+        out[side] = shelf
+        out[a] = _BORDER + rest // CELL // 2 * CELL
+        out[b] = _WORLD - out[a] - (n + 1) * aisle - n * shelf
+    return out
+
+
+def default_floor(aisle_width: int = AISLE_WIDTH) -> Floor:
     """The paper-sized warehouse described in the module docstring."""
+    m = shelf_measures(aisle_width)
     cells = _WORLD // CELL
     walls = np.zeros((cells, cells), bool)
-    walls[0, :] = walls[-1, :] = walls[:, 0] = walls[:, -1] = True
+    walls[: m["top"] // CELL, :] = walls[cells - m["bottom"] // CELL :, :] = True
+    walls[:, : m["left"] // CELL] = walls[:, cells - m["right"] // CELL :] = True
+    rows = np.zeros((cells, 1), bool)  # the y cells covered by the shelf rows
+    y = m["top"] + m["aisle_h"]
+    for _ in range(_ROWS):
+        rows[y // CELL : (y + m["shelf_h"]) // CELL] = True
+        y += m["shelf_h"] + m["aisle_h"]
     lane_x, lane_y = [], []
-    x = _BORDER
+    x = m["left"]
     for c in range(_COLUMNS + 1):
-        lane_x.append(x + _AISLE_V // 2)
-        x += _AISLE_V
+        lane_x.append(x + m["aisle_v"] // 2)
+        x += m["aisle_v"]
         if c < _COLUMNS:
-            walls[:, x // CELL : (x + _SHELF_W) // CELL] |= _rows_mask(cells)
-            x += _SHELF_W
-    y = _BORDER
+            walls[:, x // CELL : (x + m["shelf_w"]) // CELL] |= rows
+            x += m["shelf_w"]
+    y = m["top"]
     for r in range(_ROWS + 1):
-        lane_y.append(y + _AISLE_H // 2)
-        y += _AISLE_H + (_SHELF_H if r < _ROWS else 0)
-    assert x == _WORLD - _BORDER and y == _WORLD - _BORDER, "the floor's measures must add up to the world"
+        lane_y.append(y + m["aisle_h"] // 2)
+        y += m["aisle_h"] + (m["shelf_h"] if r < _ROWS else 0)
+    assert x == _WORLD - m["right"] and y == _WORLD - m["bottom"], "the floor's measures must add up to the world"
 
     roads = np.zeros((_WORLD + 1, _WORLD + 1), bool)
     for lx in lane_x:
@@ -78,19 +108,9 @@ def default_floor() -> Floor:
     return Floor(walls=walls, roads=roads, stations=np.array(stations, np.int32))
 
 
-def open_floor() -> Floor:
+def open_floor(aisle_width: int = AISLE_WIDTH) -> Floor:
     """The default floor's shelves and boundary, with roads wherever a robot fits (the whole floor)."""
-    return custom_floor(default_floor().walls, None)
-
-
-def _rows_mask(cells: int) -> np.ndarray:
-    """[cells, 1] bool, the y cells covered by the shelf rows."""
-    mask = np.zeros((cells, 1), bool)
-    y = _BORDER + _AISLE_H
-    for _ in range(_ROWS):
-        mask[y // CELL : (y + _SHELF_H) // CELL] = True
-        y += _SHELF_H + _AISLE_H
-    return mask
+    return custom_floor(default_floor(aisle_width).walls, None)
 
 
 def custom_floor(walls: np.ndarray, stations: tuple[tuple[int, int], ...] | None) -> Floor:
