@@ -72,7 +72,7 @@ def load_script(path: pathlib.Path, name: str):
         sys.path.remove(str(path.parent))
 
 
-@pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper"])
+@pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper", "warehouse-aisles"])
 def test_a_published_grid_screen_page_is_what_its_rule_makes_of_its_measurements(family):
     import json
 
