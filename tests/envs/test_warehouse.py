@@ -199,6 +199,13 @@ def test_narrower_aisles_keep_the_shelf_blocks_and_leave_less_floor(aisle):
     assert xs.size and all(np.ptp(g) >= 4 for g in np.split(xs, np.flatnonzero(np.diff(xs) > 1) + 1))
     default = floor_lib.open_floor()
     assert (floor.walls.sum() > default.walls.sum()) == (aisle < 16)
+    # the lanes floor of the same shelves: lanes on the aisles' centre lines, never in a shelf, connected
+    import scipy.sparse.csgraph
+
+    lanes = floor_lib.default_floor(aisle)
+    assert (lanes.walls == floor.walls).all() and len(lanes.stations) == 62
+    assert not (lanes.roads & ~floor.roads).any()
+    assert scipy.sparse.csgraph.connected_components(floor_lib.road_graph(lanes.roads)[2])[0] == 1
 
 
 def test_aisle_width_is_checked_and_belongs_to_the_default_floor():
