@@ -43,6 +43,10 @@ GRID_WORLDS = {
     "g8": '{"obstacle_clearance": 8, ' + FLOOR + ', "view_size": 8}',
     "g8b": '{"obstacle_clearance": 8, ' + FLOOR + ', "start_distance": 96, "view_size": 8}',
 }
+#: The denser-floor shortlist's worlds trained at the paper preset (README.md, "Denser floors").
+AISLE_WORLDS = {
+    "a12": '{"aisle_width": 12, "obstacle_clearance": 8, ' + FLOOR + ', "view_size": 4}',
+}
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
 GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
@@ -126,6 +130,8 @@ PAGES = [
                f"--env Warehouse-v2 --options '{GRID_WORLDS[world]}' {MEDIUM} --training '{{}}' --methods freeze "
                "--vs preset=paper")
       for world in ("g8", "g8b")),
+    *(_table(f"docs/results/worlds/{world}/paper", f"--env Warehouse-v2 --options '{options}' --preset paper")
+      for world, options in AISLE_WORLDS.items()),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
