@@ -373,6 +373,8 @@ SUMMARY_COLUMNS = (
     ("timeout_rate", "time-out", "{:.1%}"),
     ("timeout_still_share", "time-outs: last 50 steps standing still", "{:.0%}"),
     ("timeout_stay_share", "time-outs: last 50 steps choosing Stay", "{:.0%}"),
+    ("timeout_goal_seen_share", "time-outs: goal ever in view", "{:.0%}"),
+    ("timeout_last_request_t", "time-outs: last request at t (median)", "{:.0f}"),
 )
 
 
@@ -409,6 +411,24 @@ def _last_wait(records: Behaviour) -> np.ndarray:
     return records.steps["wait"][np.cumsum(records.episodes["length"]) - 1]  # rows: episodes in order
 
 
+def _timeout_search(records: Behaviour) -> tuple[float, float]:
+    """Of the episodes that timed out: the share in which the goal was ever in view, and the median
+    t of their last request (episodes without one left out); NaN where nothing counts. A time-out
+    that never saw its goal and last asked early was lost, not stuck."""
+    s, ep = records.steps, records.episodes
+    timed_out = ep["outcome"] == "timeout"
+    if not timed_out.any():
+        return float("nan"), float("nan")
+    episode = s["episode"].astype(np.int64)
+    seen = np.zeros(len(timed_out), bool)
+    seen[episode[s["goal_in_view"] > 0]] = True
+    last = np.full(len(timed_out), -1.0)
+    req = s["request"].astype(bool)
+    np.maximum.at(last, episode[req], s["t"][req].astype(float))
+    asked = last[timed_out & (last >= 0)]
+    return float(seen[timed_out].mean()), float(np.median(asked)) if asked.size else float("nan")
+
+
 def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
     """The summary of one run's records: means per episode, shares over requests, outcome rates.
 
@@ -434,6 +454,7 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         keep = timeouts & ~last
         still = unmoved[keep]
         stay = s["control"][keep] == STAY
+    goal_seen, last_request = _timeout_search(records)
     out = {
         **{k: records.meta.get(k)
            for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
@@ -461,6 +482,8 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         "mean_length": float(ep["length"].mean()),
         "timeout_still_share": float(still.mean()) if still.size else float("nan"),
         "timeout_stay_share": float(stay.mean()) if stay.size else float("nan"),
+        "timeout_goal_seen_share": goal_seen,
+        "timeout_last_request_t": last_request,
         "counters_agree": check_counters(records),
     }
     return out

@@ -72,7 +72,7 @@ def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps
              "has_plan": zeros, "plan_age": zeros, "goal_moved": np.full(len(episode), np.nan),
              "plan_blocked": np.full(len(episode), np.nan), "p_request": np.zeros(len(episode)),
              "policy_request": zeros, "control": zeros, "agent_x": zeros, "agent_y": zeros, "deliver": zeros,
-             "discard": zeros,
+             "discard": zeros, "goal_in_view": zeros,
              "outcome": np.array(["collision"] * 3 + ["collision"] * 2 + ["success"] * 2)}
     episodes = {"episode": np.arange(3), "outcome": np.array(["collision", "collision", "success"]),
                 "length": np.array([3, 2, 2]), **{k: np.zeros(3) for k in (
@@ -82,6 +82,32 @@ def test_collisions_while_a_plan_is_in_progress_are_told_apart_by_the_last_steps
     assert summary["collision_while_waiting_rate"] == pytest.approx(1 / 3)
     assert summary["no_request_share"] == pytest.approx(1 / 3)
     assert summary["first_request_t"] == pytest.approx(1.0)  # the median of t = 2 and t = 0
+
+
+def test_timeouts_tell_lost_from_stuck_by_the_goal_seen_and_the_last_request():
+    # four episodes: a time-out that saw its goal and last asked at t = 3; a time-out that never saw
+    # it and last asked at t = 0; a time-out that never asked; a success that saw its goal (not counted)
+    episode = np.repeat(np.arange(4), 4)
+    t = np.tile(np.arange(4), 4)
+    request = np.array([1, 0, 0, 1,  1, 0, 0, 0,  0, 0, 0, 0,  1, 0, 0, 0])
+    goal_in_view = np.array([0, 1, 0, 0,  0, 0, 0, 0,  0, 0, 0, 0,  0, 0, 1, 1])
+    zeros = np.zeros(len(episode), np.int64)
+    outcome = np.array(["timeout"] * 3 + ["success"])
+    steps = {"episode": episode, "t": t, "wait": zeros, "request": request, "has_plan": zeros,
+             "plan_age": zeros, "goal_moved": np.full(len(episode), np.nan),
+             "plan_blocked": np.full(len(episode), np.nan), "p_request": np.zeros(len(episode)),
+             "policy_request": zeros, "control": zeros, "agent_x": t, "agent_y": zeros, "deliver": zeros,
+             "discard": zeros, "goal_in_view": goal_in_view, "outcome": outcome[episode]}
+    episodes = {"episode": np.arange(4), "outcome": outcome, "length": np.full(4, 4), **{k: np.zeros(4) for k in (
+        "plans_requested", "plans_delivered", "plans_discarded", "plans_in_flight")}}
+    summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, episodes))
+    assert summary["timeout_goal_seen_share"] == pytest.approx(1 / 3)
+    assert summary["timeout_last_request_t"] == pytest.approx(1.5)  # the median of t = 3 and t = 0
+    assert "| 33% | 2 |" in behaviour.markdown_table([{**summary, "method": "freeze", "deterministic": True,
+                                                         "run": "r"}])
+    no_timeouts = {**episodes, "outcome": np.array(["success"] * 4)}
+    summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, no_timeouts))
+    assert np.isnan(summary["timeout_goal_seen_share"]) and np.isnan(summary["timeout_last_request_t"])
 
 
 def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
