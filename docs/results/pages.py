@@ -49,6 +49,7 @@ AISLE_WORLDS = {
     "a12b": '{"aisle_width": 12, "obstacle_clearance": 8, ' + FLOOR + ', "view_size": 6}',
     "a12c": '{"aisle_width": 12, ' + FLOOR + ', "view_size": 4}',
     "a12d": '{"aisle_width": 12, ' + FLOOR + ', "view_size": 6}',
+    "a12e": '{"aisle_width": 12, ' + FLOOR + ', "start_distance": 96, "view_size": 6}',
 }
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
