@@ -395,14 +395,25 @@ def last_steps(records: Behaviour, outcome: str = "timeout", n: int = 50) -> np.
     return (s["outcome"] == outcome) & (s["t"] >= length - n)
 
 
-def first_request_steps(records: Behaviour) -> np.ndarray:
-    """[E] float: t of each episode's first request, NaN for an episode without one."""
+def _request_steps(records: Behaviour, reduce: np.ufunc) -> np.ndarray:
+    """[E] float: ``reduce`` (np.minimum or np.maximum) of each episode's request steps t, NaN for
+    an episode without a request."""
     s = records.steps
     req = s["request"].astype(bool)
-    out = np.full(len(records.episodes["episode"]), np.inf)
-    np.minimum.at(out, s["episode"][req], s["t"][req].astype(float))
+    out = np.full(len(records.episodes["episode"]), np.inf if reduce is np.minimum else -np.inf)
+    reduce.at(out, s["episode"][req].astype(np.int64), s["t"][req].astype(float))
     out[np.isinf(out)] = np.nan
     return out
+
+
+def first_request_steps(records: Behaviour) -> np.ndarray:
+    """[E] float: t of each episode's first request, NaN for an episode without one."""
+    return _request_steps(records, np.minimum)
+
+
+def last_request_steps(records: Behaviour) -> np.ndarray:
+    """[E] float: t of each episode's last request, NaN for an episode without one."""
+    return _request_steps(records, np.maximum)
 
 
 def _last_wait(records: Behaviour) -> np.ndarray:
@@ -419,13 +430,10 @@ def _timeout_search(records: Behaviour) -> tuple[float, float]:
     timed_out = ep["outcome"] == "timeout"
     if not timed_out.any():
         return float("nan"), float("nan")
-    episode = s["episode"].astype(np.int64)
     seen = np.zeros(len(timed_out), bool)
-    seen[episode[s["goal_in_view"] > 0]] = True
-    last = np.full(len(timed_out), -1.0)
-    req = s["request"].astype(bool)
-    np.maximum.at(last, episode[req], s["t"][req].astype(float))
-    asked = last[timed_out & (last >= 0)]
+    seen[s["episode"][s["goal_in_view"] > 0].astype(np.int64)] = True
+    last = last_request_steps(records)[timed_out]
+    asked = last[~np.isnan(last)]
     return float(seen[timed_out].mean()), float(np.median(asked)) if asked.size else float("nan")
 
 
