@@ -25,6 +25,7 @@ from the nearest obstacle while waiting, Fixed (N) asks on the clock. The learne
 the rule itself (it moves while waiting). Two probes measure the world rather than a method:
 ``one plan`` never asks again after its first plan, and ``safe freeze`` (Freeze that asks only when
 no obstacle is within the threat distance) is the danger of waiting that no timing can avoid.
+``with_reasks`` adds the rule's requests to a trained policy: what it would do if it asked again.
 """
 
 from __future__ import annotations
@@ -223,6 +224,12 @@ def dodged(state: Any, preferred: jax.Array, dodge: float, body: Any, params: An
                      jnp.where(jnp.any(safe), choice, jnp.argmax(margins))).astype(jnp.int32)
 
 
+def reask_due(state: Any, observation: Any, body: Any) -> jax.Array:
+    """[] bool: the base rule asks now: nothing is in flight, the plan is used up
+    (``plan_used_up`` within ``body.reach``) and the goal is out of view."""
+    return (state.wait == 0) & plan_used_up(state, body.reach) & ~goal_in_view(observation)
+
+
 def timing_policy(n_control: int, dodge: float, body: Any) -> Policy:
     """The base rule (module docstring): asks when the plan is used up and the goal unseen,
     chases a seen goal, follows the plan, dodges obstacles (``dodged``, ``dodge`` units), each
@@ -231,7 +238,7 @@ def timing_policy(n_control: int, dodge: float, body: Any) -> Policy:
     def act(key: jax.Array, state: Any, observation: Any, params: Any) -> jax.Array:
         del key
         seen = goal_in_view(observation)
-        request = (state.wait == 0) & plan_used_up(state, body.reach) & ~seen
+        request = reask_due(state, observation, body)
         control = jnp.where(seen, body.toward(state, state.env_state.goal.position, params), body.follow(state, params))
         return (dodged(state, control, dodge, body, params) + n_control * request).astype(jnp.int32)
 
@@ -252,6 +259,23 @@ def with_method(base: Policy, method: str, env: Any) -> Policy:
     check_method(method, env)
     return lambda key, state, observation, params: apply_method(method, env, state, observation,
                                                                 base(key, state, observation, params))
+
+
+def with_reasks(act: Callable[[jax.Array, Any, Any], jax.Array], env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
+    """A batched policy (``act(keys [E], states [E], observations [E]) -> joint actions [E]``, a
+    trained one's ``rtmr.train.policy.make_act`` say, its method applied) that also asks whenever
+    the base rule would (``reask_due``): its own control and its own requests are kept, and a
+    request is added where it asked for none. What a learned policy would do if it asked again as
+    the stand-ins do; since nothing is then in flight, an added request discards nothing."""
+    body = body_for(env)
+    n_control = env.n_control
+
+    def wrapped(keys: jax.Array, states: Any, observations: Any) -> jax.Array:
+        action = act(keys, states, observations)
+        due = jax.vmap(lambda s, o: reask_due(s, o, body))(states, observations)
+        return jnp.where(due & (action < n_control), action + n_control, action).astype(jnp.int32)
+
+    return wrapped
 
 
 def one_plan(base: Policy, n_control: int) -> Policy:

@@ -58,6 +58,7 @@ def evaluate(
     episodes: int = 2048,
     batch: int = 512,
     progress: Callable[[int, int], None] | None = None,
+    discount: float | None = None,
 ) -> dict[str, Any]:
     """Run ``episodes`` evaluation episodes and summarise them.
 
@@ -67,16 +68,29 @@ def evaluate(
         episodes: how many episodes (the paper: 2048).
         batch: episodes run together (static; the last chunk is padded).
         progress: called with (episodes done, episodes) after each chunk.
+        discount: γ in (0, 1]; when given, each episode's discounted return Σ_t γ^t r_t (r the
+            real-time reward R_e − r^p · a^p, t from 0) is added as ``discounted_return`` (and its
+            mean to the summary): the objective a learner with that γ maximises, up to the
+            horizon. Every episode then runs all ``horizon`` steps (the per-step trace).
 
     Returns:
         {"summary": {...rates and means...}, "episodes": {name: list per episode}}
     """
     if episodes < 1:
         raise ValueError(f"episodes={episodes} is not allowed: it must be >= 1")
+    if discount is not None and not 0.0 < discount <= 1.0:
+        raise ConfigError(f"discount={discount} is not allowed: it must be in (0, 1]")
     batch = min(batch, episodes)
-    rollout = make_rollout(env, act, horizon(params))
+    trace = None if discount is None else (
+        lambda keys, states, observations, actions, tr: {"reward": tr.reward, "t": states.t})
+    rollout = make_rollout(env, act, horizon(params), trace)
+
     def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
         out = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))
+        if discount is not None:
+            steps = out.pop("steps")  # [T, E] each
+            weights = np.where(steps["active"], np.float64(discount) ** steps["t"], 0.0)
+            out["discounted_return"] = np.sum(weights * steps["reward"], axis=0)
         return {k: np.asarray(v)[:keep] for k, v in out.items()}
 
     per_episode = in_chunks(episodes, batch, chunk, progress=progress)
@@ -92,4 +106,6 @@ def summarise(per_episode: dict[str, np.ndarray]) -> dict[str, float]:
     for name in ("success", "collision", "timeout", "length", "plans_requested", "plans_delivered",
                  "plans_discarded", "return"):  # the tables' metrics, zero for an environment without one
         out[summary_name(name)] = float(np.asarray(per_episode.get(name, np.zeros(out["episodes"])), np.float64).mean())
+    if "discounted_return" in per_episode:  # only when measured (``evaluate(discount=...)``)
+        out[summary_name("discounted_return")] = float(np.mean(np.asarray(per_episode["discounted_return"], np.float64)))
     return out

@@ -123,3 +123,29 @@ def test_glide_is_screened_and_its_rule_reaches_the_goal_with_no_disks():
     for r in out.values():
         assert r["success"] + r["collision"] + r["timeout"] == pytest.approx(1.0)
     assert out["no-obstacles"]["success"] == 1.0 and out["no-obstacles"]["plans"] >= 1.0
+
+
+def test_with_reasks_adds_the_rules_requests_and_keeps_everything_else():
+    from rtmr.core.interface import STAY
+    from rtmr.eval.evaluate import evaluate
+
+    env, params = rtmr.make("Warehouse-v2", delay=20, view_size=4, horizon=120)  # an 8-unit view: the goal unseen
+    n = env.n_control
+    stand = lambda keys, states, obs: jnp.full(states.wait.shape, STAY, jnp.int32)  # noqa: E731  never asks
+    always = lambda keys, states, obs: jnp.full(states.wait.shape, STAY + n, jnp.int32)  # noqa: E731
+    reask = standins.with_reasks(stand, env)
+    keys = jax.random.split(jax.random.key(1), 6)
+    ts = jax.vmap(env.reset, in_axes=(0, None))(keys, params)
+    due = jax.vmap(lambda s, o: standins.reask_due(s, o, standins.body_for(env)))(ts.state, ts.observation)
+    assert bool(jnp.all(due))  # no plan yet, nothing in flight, the goal out of view
+    assert bool(jnp.all(reask(keys, ts.state, ts.observation) == STAY + n))
+    # a request of its own is kept as it is
+    assert bool(jnp.all(standins.with_reasks(always, env)(keys, ts.state, ts.observation) == STAY + n))
+    # over whole episodes: the standing policy never asks; with the re-asks it asks at the start
+    # and, since standing never uses a plan up, never again (nor while one is in flight)
+    plain = evaluate(env, params, stand, episodes=16, batch=16)["episodes"]
+    added = evaluate(env, params, reask, episodes=16, batch=16)["episodes"]
+    assert max(plain["plans_requested"]) == 0
+    long_enough = [r for r, n in zip(added["plans_requested"], added["length"]) if n > 20]
+    assert long_enough and all(r == 1 for r in long_enough)
+    assert max(added["plans_discarded"]) == 0

@@ -1,8 +1,11 @@
 import jax
 import jax.numpy as jnp
+import numpy as np
+import pytest
 
 import rtmr
 from rtmr.agents.control import follow_plan_control
+from rtmr.core.validation import ConfigError
 from rtmr.eval.evaluate import EVAL_SEED, evaluate
 
 N = 5
@@ -51,3 +54,39 @@ def test_the_same_episodes_whatever_the_batching_and_a_planner_beats_random():
     assert a["summary"]["plans_per_episode"] == 1.0
     r = evaluate(env, params, random_policy, episodes=12, batch=12)
     assert r["summary"]["success_rate"] < 0.5
+
+
+def test_discounted_return_is_the_learners_objective_and_changes_nothing_else():
+    env, params = rtmr.make("ToyMaze-v0", layout=SMALL, delay=3, horizon=40)
+    plain = evaluate(env, params, random_policy, episodes=24, batch=10)
+    undiscounted = evaluate(env, params, random_policy, episodes=24, batch=10, discount=1.0)
+    gamma = 0.9
+    discounted = evaluate(env, params, random_policy, episodes=24, batch=10, discount=gamma)
+    ep = discounted["episodes"]
+    # the other per-episode results are those of the plain evaluation
+    assert {k: v for k, v in ep.items() if k != "discounted_return"} == plain["episodes"]
+    # γ = 1: R_e summed, less r^p per request
+    np.testing.assert_allclose(undiscounted["episodes"]["discounted_return"],
+                               np.array(ep["return"]) - float(params.plan_cost) * np.array(ep["plans_requested"]),
+                               rtol=1e-5, atol=1e-6)
+    # γ < 1: episode 13 replayed by hand with the same keys
+    i = 13
+    reset_root, step_root, act_root = jax.random.split(jax.random.key(EVAL_SEED), 3)
+    ts = env.reset(jax.random.fold_in(reset_root, i), params)
+    by_hand = 0.0
+    for t in range(40):
+        a = int(jax.random.randint(jax.random.fold_in(jax.random.fold_in(act_root, i), t), (), 0, 2 * N))
+        ts = env.step(jax.random.fold_in(jax.random.fold_in(step_root, i), t), ts.state, a, params)
+        by_hand += gamma**t * float(ts.reward)
+        if bool(ts.done):
+            break
+    np.testing.assert_allclose(ep["discounted_return"][i], by_hand, rtol=1e-5)
+    assert discounted["summary"]["mean_discounted_return"] == pytest.approx(np.mean(ep["discounted_return"]))
+    assert "mean_discounted_return" not in plain["summary"]
+
+
+@pytest.mark.parametrize("discount", [0.0, 1.5, -0.1])
+def test_discount_out_of_range_is_refused(discount):
+    env, params = rtmr.make("ToyMaze-v0", layout=SMALL, delay=3, horizon=40)
+    with pytest.raises(ConfigError, match="discount"):
+        evaluate(env, params, random_policy, episodes=4, discount=discount)

@@ -47,6 +47,24 @@ def test_gae_truncation_is_masked_out():
     np.testing.assert_allclose(adv, [1.0, 0.0, -7.0])
 
 
+def test_reward_on_the_time_out_step_reaches_no_target():
+    # Whatever the time-out step pays (a refund there, say), no value target or advantage moves;
+    # the same change one step earlier moves both (docs/results/worlds/README.md relies on this).
+    col = lambda x: jnp.asarray(np.asarray(x, np.float32)[:, None])  # noqa: E731  [T, 1]
+
+    def gae(rewards):
+        vs, adv = compute_gae(col([0, 1, 0]), col([0, 0, 0]), col(rewards), col(V), jnp.array([BOOT], jnp.float32),
+                              LAMBDA, GAMMA)
+        return np.asarray(vs), np.asarray(adv)
+
+    base = gae(R)
+    refunded = gae(R - np.array([0.0, 5.0, 0.0]))
+    earlier = gae(R - np.array([5.0, 0.0, 0.0]))
+    for a, b in zip(base, refunded):
+        np.testing.assert_array_equal(a, b)
+    assert not np.allclose(base[0], earlier[0]) and not np.allclose(base[1], earlier[1])
+
+
 def test_gae_has_no_gradient():
     f = lambda v: compute_gae(jnp.zeros((3, 1)), jnp.zeros((3, 1)), jnp.ones((3, 1)), v, jnp.zeros(1), 0.9, 0.9)[1].sum()  # noqa: E731
     assert np.all(np.asarray(jax.grad(f)(jnp.ones((3, 1)))) == 0)
