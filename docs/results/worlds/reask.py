@@ -2,6 +2,7 @@
 Freeze that asked again pass?", written before this ran.)
 
     python docs/results/worlds/reask.py RUN [RUN ...] [--episodes 2048] [--out docs/results/worlds/reask.md]
+    python docs/results/worlds/reask.py RUN [RUN ...] --rewards    # writes reask_rewards.md
 
 Each RUN is a ``confirm.py`` output folder holding a trained Freeze (``<env>/freeze/seed0``). Its
 policy is evaluated by Table 3's protocol (deterministic, δ = 20, the same episodes) as trained
@@ -9,6 +10,11 @@ policy is evaluated by Table 3's protocol (deterministic, δ = 20, the same epis
 each: success / collisions / time-outs, plans, and the discounted return J = Σ γ^t r_t with the
 run's own γ; J(H) − J(L) paired by episode with its 95 % Student-t interval; and parts 1 and 4 of
 the training criterion for H (``confirm.parts``). Writes a markdown page and prints it.
+
+With ``--rewards`` (the rule "Which R_e would make asking again pay?"): the same L and H episodes,
+each step's outcome, progress term and request recorded once, counted under every R_e variant of
+``VARIANTS`` by ``rtmr.envs.episode.outcome_reward`` (R_e does not change the dynamics); ΔJ per
+variant and world. The trained R_e counted this way must equal the reward the environment paid.
 """
 
 from __future__ import annotations
@@ -44,6 +50,106 @@ def rates(summary: dict) -> dict[str, float]:
     return {"success": 100 * summary["success_rate"], "collision": 100 * summary["collision_rate"],
             "timeout": 100 * summary["timeout_rate"], "plans": summary["plans_per_episode"],
             "J": summary["mean_discounted_return"]}
+
+
+#: The R_e variants of the rule, every combination: (collision_refund, success_reward, progress_weight).
+VARIANTS = [(c, r, w) for c in (1.0, 0.0) for r in (1.0, 2.0, 4.0) for w in (4.0, 1.0)]
+
+
+def recorded_returns(env, params, act, episodes: int, gamma: float, batch: int = 512) -> dict[tuple, np.ndarray]:
+    """Per variant of ``VARIANTS``: each episode's discounted return [episodes] under that R_e,
+    from one rollout of ``act`` on the evaluation episodes that records each step's outcome,
+    progress term and request; raises if the environment's own reward differs from the trained
+    R_e counted the same way."""
+    import jax
+    import jax.numpy as jnp
+
+    from rtmr.core.vector import in_chunks
+    from rtmr.envs.episode import outcome_reward
+    from rtmr.eval.evaluate import horizon, make_rollout
+
+    n_control = env.n_control
+    trained = params.env
+
+    def trace(keys, states, observations, actions, tr):
+        before, after = states.env_state, tr.state.env_state
+        return {"t": states.t, "request": actions >= n_control, "success": after.success,
+                "collision": after.collision, "progress": after.episode_progress - before.episode_progress,
+                "progress_before": before.episode_progress, "reward": tr.reward}
+
+    rollout = make_rollout(env, act, horizon(params), trace)
+
+    def count(steps, refund, success_reward, weight):
+        scale = weight / float(trained.progress_weight)
+        variant = type("R_e", (), {"success_reward": success_reward, "collision_reward": float(trained.collision_reward),
+                                   "collision_refund": refund})
+        reward, _ = outcome_reward(jnp.asarray(steps["success"]), jnp.asarray(steps["collision"]),
+                                   jnp.asarray(steps["progress"]) * scale, jnp.asarray(steps["progress_before"]) * scale,
+                                   variant)
+        return np.asarray(reward, np.float64) - float(params.plan_cost) * steps["request"]
+
+    def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
+        steps = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))["steps"]
+        steps = {k: np.asarray(v)[:, :keep] for k, v in steps.items()}  # [T, keep]
+        weights = np.where(steps["active"], np.float64(gamma) ** steps["t"], 0.0)
+        today = count(steps, float(trained.collision_refund), float(trained.success_reward),
+                      float(trained.progress_weight))
+        if not np.allclose(np.where(steps["active"], today, 0.0), np.where(steps["active"], steps["reward"], 0.0),
+                           atol=1e-5):
+            raise SystemExit("the trained R_e counted from the records differs from the reward the environment paid")
+        return {str(v): np.sum(weights * count(steps, *v), axis=0) for v in VARIANTS}
+
+    joined = in_chunks(episodes, min(batch, episodes), chunk)
+    return {v: joined[str(v)] for v in VARIANTS}
+
+
+def probe_rewards(run: Path, episodes: int) -> dict:
+    """ΔJ = J(H) − J(L) under every variant of ``VARIANTS``, paired by episode."""
+    from rtmr.agents.standins import with_reasks
+    from rtmr.eval.stats import mean_ci
+    from rtmr.train.policy import load_config, load_policy, make_act, make_env
+
+    folder = seed_folder(run)
+    config = load_config(folder)
+    env, params = make_env(config, 20)
+    learned = make_act(load_policy(folder), env)
+    gamma = float(config.ppo.discounting)
+    per = {name: recorded_returns(env, params, act, episodes, gamma)
+           for name, act in (("L", learned), ("H", with_reasks(learned, env)))}
+    out = {"run": str(folder), "options": dict(config.env.options), "variants": []}
+    for v in VARIANTS:
+        d = mean_ci(per["H"][v] - per["L"][v])
+        out["variants"].append({"collision_refund": v[0], "success_reward": v[1], "progress_weight": v[2],
+                                "J_L": float(per["L"][v].mean()), "J_H": float(per["H"][v].mean()),
+                                "mean": d.mean, "half_width": d.half_width})
+    return out
+
+
+def rewards_page(results: list[dict], episodes: int) -> str:
+    from rtmr.provenance import machine, today
+
+    lines = [
+        "# Which R_e would make asking again pay?",
+        "",
+        f"Made by `python docs/results/worlds/reask.py {' '.join(r['source'] for r in results)} --episodes {episodes}"
+        f" --rewards` ({machine()}, {today()}); the rule that reads it: [README.md](README.md), \"Which R_e would make"
+        " asking again pay?\", written before it ran. ΔJ = J(H) − J(L) paired by episode over the same"
+        f" {episodes} evaluation episodes as [reask.md](reask.md), each counted under the variant's R_e"
+        " (γ = 0.99), 95 % Student-t interval. Today's R_e is `collision_refund=1 success_reward=1 progress_weight=4`.",
+        "",
+        "| collision_refund | success_reward | progress_weight | " + " | ".join(
+            " ".join(f"{k}={v}" for k, v in sorted(r["options"].items()) if k in ("view_size", "obstacle_clearance",
+                                                                                 "start_distance"))
+            for r in results) + " |",
+        "|---:|---:|---:|" + "---:|" * len(results),
+    ]
+    for i, v in enumerate(VARIANTS):
+        cells = [f"{v[0]:g}", f"{v[1]:g}", f"{v[2]:g}"]
+        for r in results:
+            x = r["variants"][i]
+            cells.append(f"{x['mean']:+.3f} ± {x['half_width']:.3f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def probe(run: Path, episodes: int) -> dict:
@@ -120,8 +226,22 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", nargs="+", help="confirm.py output folders (each with <env>/freeze/seed0)")
     ap.add_argument("--episodes", type=int, default=2048)
-    ap.add_argument("--out", default=str(HERE / "reask.md"))
+    ap.add_argument("--out", default=None, help="the page (default: reask.md, or reask_rewards.md with --rewards)")
+    ap.add_argument("--rewards", action="store_true", help="count the episodes under every R_e variant instead")
     args = ap.parse_args(argv)
+    if args.rewards:
+        results = []
+        for run in args.runs:
+            r = probe_rewards(Path(run), args.episodes)
+            r["source"] = run
+            print(json.dumps(r), flush=True)
+            results.append(r)
+        out = Path(args.out or HERE / "reask_rewards.md")
+        out.write_text(rewards_page(results, args.episodes))
+        out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+        print(out.read_text())
+        return
+    args.out = args.out or str(HERE / "reask.md")
     results = []
     for run in args.runs:
         r = probe(Path(run), args.episodes)

@@ -1,0 +1,53 @@
+"""The re-ask probe's R_e counting (docs/results/worlds/reask.py) agrees with the environment."""
+
+import importlib.util
+import pathlib
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import rtmr
+from rtmr.agents import standins
+from rtmr.agents.control import follow_plan_control
+from rtmr.core.interface import STAY
+from rtmr.eval.evaluate import evaluate
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def load_reask():
+    spec = importlib.util.spec_from_file_location("reask", ROOT / "docs" / "results" / "worlds" / "reask.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_counting_another_r_e_changes_only_what_that_r_e_pays():
+    reask = load_reask()
+    env, params = rtmr.make("Warehouse-v2", delay=5, view_size=8, horizon=150)
+    n = env.n_control
+
+    def follow(keys, states, observations):  # follows its plan (stands without one); the re-asks ask
+        control = jax.vmap(follow_plan_control)(states.plan, states.env_state.agent)
+        return jnp.where(states.plan.is_empty, STAY, control).astype(jnp.int32)
+
+    act = standins.with_reasks(follow, env)
+    gamma = 0.9
+    counted = reask.recorded_returns(env, params, act, episodes=24, gamma=gamma, batch=12)
+    evaluated = evaluate(env, params, act, episodes=24, batch=12, discount=gamma)["episodes"]
+    today = counted[(1.0, 1.0, 4.0)]
+    np.testing.assert_allclose(today, evaluated["discounted_return"], rtol=1e-5, atol=1e-6)
+    # a bigger success reward pays γ^(T-1) more on each success, and nothing else changes
+    bigger = counted[(1.0, 4.0, 4.0)]
+    ends = np.array(evaluated["length"]) - 1
+    success = np.array(evaluated["success"])
+    assert success.any()
+    np.testing.assert_allclose(bigger - today, 3.0 * success * gamma**ends, atol=1e-5)
+    # without the refund, a collision keeps its progress: the collisions after an approach pay more,
+    # and every other episode pays the same
+    collision = np.array(evaluated["collision"]).astype(bool)
+    kept = counted[(0.0, 1.0, 4.0)] - today
+    np.testing.assert_allclose(kept[~collision], 0.0, atol=1e-6)
+    assert (kept[collision] >= -1e-6).all() and (kept[collision] > 1e-3).any()
+    assert set(counted) == set(reask.VARIANTS) and len(reask.VARIANTS) == 12
