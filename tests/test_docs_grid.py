@@ -2,22 +2,19 @@
 table and refuses rows that disagree, so the published grid says what its runs say; the world
 screens' pages (docs/results/worlds/grid/) are what their rule makes of their measurements."""
 
-import importlib.util
 import pathlib
 
 import pytest
 
 from rtmr.core.validation import ConfigError
+from rtmr.results.scripts import load_script
 from rtmr.testing.runs import results_row, write_results
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def grid_module():
-    spec = importlib.util.spec_from_file_location("grid", ROOT / "docs" / "results" / "rewards" / "grid.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "results" / "rewards" / "grid.py", "grid")
 
 
 def row(env, options, method, seed, success, plans):
@@ -57,19 +54,6 @@ def test_conflicting_rows_and_a_missing_table_are_refused(tmp_path):
         grid_module().grid(str(tmp_path / "b.csv"))
     with pytest.raises(ConfigError, match="no such file"):
         grid_module().grid(str(tmp_path / "missing.csv"))
-
-
-def load_script(path: pathlib.Path, name: str):
-    import sys
-
-    sys.path.insert(0, str(path.parent))  # the Glide script imports the grid screen beside it
-    try:
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        return module
-    finally:
-        sys.path.remove(str(path.parent))
 
 
 @pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper", "warehouse-aisles"])

@@ -1,16 +1,14 @@
 """Every published table and comparison is what its command writes from docs/results/runs.csv."""
 
-import importlib.util
 import pathlib
+
+from rtmr.results.scripts import load_script
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def load_pages():
-    spec = importlib.util.spec_from_file_location("pages", ROOT / "docs" / "results" / "pages.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "results" / "pages.py", "pages")
 
 
 def test_every_published_page_is_what_its_command_writes(monkeypatch):

@@ -1,6 +1,5 @@
 """The re-ask probe's R_e counting (docs/results/worlds/reask.py) agrees with the environment."""
 
-import importlib.util
 import pathlib
 
 import jax
@@ -12,21 +11,18 @@ from rtmr.agents import standins
 from rtmr.agents.control import follow_plan_control
 from rtmr.core.interface import STAY
 from rtmr.eval.evaluate import evaluate
+from rtmr.results.scripts import load_script
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def load_reask():
-    spec = importlib.util.spec_from_file_location("reask", ROOT / "docs" / "results" / "worlds" / "reask.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "results" / "worlds" / "reask.py", "reask")
 
 
 def test_counting_another_r_e_changes_only_what_that_r_e_pays():
     reask = load_reask()
     env, params = rtmr.make("Warehouse-v2", delay=5, view_size=8, horizon=150)
-    n = env.n_control
 
     def follow(keys, states, observations):  # follows its plan (stands without one); the re-asks ask
         control = jax.vmap(follow_plan_control)(states.plan, states.env_state.agent)

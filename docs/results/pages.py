@@ -179,12 +179,9 @@ def run(command: str, root: Path) -> None:
 
 def script_text(script: str, function: str) -> str:
     """What ``python SCRIPT docs/results/runs.csv`` prints."""
-    import importlib.util
+    from rtmr.results.scripts import load_script
 
-    spec = importlib.util.spec_from_file_location(Path(script).stem, ROOT / script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return getattr(module, function)(RUNS)
+    return getattr(load_script(ROOT / script), function)(RUNS)
 
 
 def write_all(root: Path, figures: bool = True) -> None:

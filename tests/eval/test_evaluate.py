@@ -22,6 +22,22 @@ def plan_follower(keys, states, obs):
     return control + N * request.astype(jnp.int32)
 
 
+def replay_random(env, params, i, steps):
+    """Evaluation episode ``i`` of ``random_policy`` stepped by hand with the protocol's keys:
+    (the last time step, the actions taken, the rewards paid), to its end or ``steps`` steps."""
+    reset_root, step_root, act_root = jax.random.split(jax.random.key(EVAL_SEED), 3)
+    ts = env.reset(jax.random.fold_in(reset_root, i), params)
+    actions, rewards = [], []
+    for t in range(steps):
+        a = int(jax.random.randint(jax.random.fold_in(jax.random.fold_in(act_root, i), t), (), 0, 2 * N))
+        ts = env.step(jax.random.fold_in(jax.random.fold_in(step_root, i), t), ts.state, a, params)
+        actions.append(a)
+        rewards.append(float(ts.reward))
+        if bool(ts.done):
+            break
+    return ts, actions, rewards
+
+
 def test_rates_add_up_and_plan_counts_match_a_manual_replay():
     env, params = rtmr.make("ToyMaze-v0", layout=SMALL, delay=3, horizon=40)
     result = evaluate(env, params, random_policy, episodes=24, batch=10)
@@ -31,17 +47,9 @@ def test_rates_add_up_and_plan_counts_match_a_manual_replay():
     assert 0 < s["timeout_rate"] < 1
     # replay episode 13 by hand with the same keys
     i = 13
-    reset_root, step_root, act_root = jax.random.split(jax.random.key(EVAL_SEED), 3)
-    ts = env.reset(jax.random.fold_in(reset_root, i), params)
-    requests = 0
-    for t in range(40):
-        a = int(jax.random.randint(jax.random.fold_in(jax.random.fold_in(act_root, i), t), (), 0, 2 * N))
-        requests += a >= N
-        ts = env.step(jax.random.fold_in(jax.random.fold_in(step_root, i), t), ts.state, a, params)
-        if bool(ts.done):
-            break
-    assert ep["plans_requested"][i] == requests
-    assert ep["length"][i] == t + 1
+    ts, actions, _ = replay_random(env, params, i, 40)
+    assert ep["plans_requested"][i] == sum(a >= N for a in actions)
+    assert ep["length"][i] == len(actions)
     assert ep["success"][i] == float(ts.metrics["success"])
 
 
@@ -70,17 +78,8 @@ def test_discounted_return_is_the_learners_objective_and_changes_nothing_else():
                                np.array(ep["return"]) - float(params.plan_cost) * np.array(ep["plans_requested"]),
                                rtol=1e-5, atol=1e-6)
     # γ < 1: episode 13 replayed by hand with the same keys
-    i = 13
-    reset_root, step_root, act_root = jax.random.split(jax.random.key(EVAL_SEED), 3)
-    ts = env.reset(jax.random.fold_in(reset_root, i), params)
-    by_hand = 0.0
-    for t in range(40):
-        a = int(jax.random.randint(jax.random.fold_in(jax.random.fold_in(act_root, i), t), (), 0, 2 * N))
-        ts = env.step(jax.random.fold_in(jax.random.fold_in(step_root, i), t), ts.state, a, params)
-        by_hand += gamma**t * float(ts.reward)
-        if bool(ts.done):
-            break
-    np.testing.assert_allclose(ep["discounted_return"][i], by_hand, rtol=1e-5)
+    _, _, rewards = replay_random(env, params, 13, 40)
+    np.testing.assert_allclose(ep["discounted_return"][13], sum(gamma**t * r for t, r in enumerate(rewards)), rtol=1e-5)
     assert discounted["summary"]["mean_discounted_return"] == pytest.approx(np.mean(ep["discounted_return"]))
     assert "mean_discounted_return" not in plain["summary"]
 

@@ -24,12 +24,9 @@ HERE = pathlib.Path(__file__).parent
 def _comparison():
     """The Glide comparison's script beside this one, loaded by path under its own name (a bare
     ``import compare`` can find another ``compare`` module first, e.g. bench/compare.py)."""
-    import importlib.util
+    from rtmr.results.scripts import load_script
 
-    spec = importlib.util.spec_from_file_location("glide_compare", HERE / "compare.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(HERE / "compare.py", "glide_compare")
 
 
 _c = _comparison()

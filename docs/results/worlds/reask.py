@@ -20,7 +20,6 @@ variant and world. The trained R_e counted this way must equal the reward the en
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 from pathlib import Path
 
@@ -30,10 +29,9 @@ HERE = Path(__file__).resolve().parent
 
 
 def _confirm():
-    spec = importlib.util.spec_from_file_location("worlds_confirm", HERE / "confirm.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    from rtmr.results.scripts import load_script
+
+    return load_script(HERE / "confirm.py", "worlds_confirm")
 
 
 def seed_folder(run: Path) -> Path:
@@ -44,6 +42,28 @@ def seed_folder(run: Path) -> Path:
     if not found:
         raise SystemExit(f"{run} holds no trained Freeze (no */freeze/seed0 folder in it)")
     return found[0]
+
+
+def trained_freeze(run: Path):
+    """(folder, config, env, params, learned act, γ) of the Freeze seed 0 in ``run``, at δ = 20."""
+    from rtmr.train.policy import load_config, load_policy, make_act, make_env
+
+    folder = seed_folder(run)
+    config = load_config(folder)
+    if str(config.method) != "freeze":
+        raise SystemExit(f"{folder} trained {config.method}, not Freeze")
+    env, params = make_env(config, 20)
+    return folder, config, env, params, make_act(load_policy(folder), env), float(config.ppo.discounting)
+
+
+def header(title: str, results: list[dict], episodes: int, flags: str, rule: str, text: str) -> list[str]:
+    """A page's first lines: its title, the command that made it, the machine and day, its rule."""
+    from rtmr.provenance import machine, today
+
+    runs = " ".join(r["source"] for r in results)
+    return [f"# {title}", "",
+            f"Made by `python docs/results/worlds/reask.py {runs} --episodes {episodes}{flags}` ({machine()}, {today()});"
+            f" the rule that reads it: [README.md](README.md), \"{rule}\", written before it ran. {text}", ""]
 
 
 def rates(summary: dict) -> dict[str, float]:
@@ -107,13 +127,8 @@ def probe_rewards(run: Path, episodes: int) -> dict:
     """ΔJ = J(H) − J(L) under every variant of ``VARIANTS``, paired by episode."""
     from rtmr.agents.standins import with_reasks
     from rtmr.eval.stats import mean_ci
-    from rtmr.train.policy import load_config, load_policy, make_act, make_env
 
-    folder = seed_folder(run)
-    config = load_config(folder)
-    env, params = make_env(config, 20)
-    learned = make_act(load_policy(folder), env)
-    gamma = float(config.ppo.discounting)
+    folder, config, env, params, learned, gamma = trained_freeze(run)
     per = {name: recorded_returns(env, params, act, episodes, gamma)
            for name, act in (("L", learned), ("H", with_reasks(learned, env)))}
     out = {"run": str(folder), "options": dict(config.env.options), "variants": []}
@@ -126,17 +141,12 @@ def probe_rewards(run: Path, episodes: int) -> dict:
 
 
 def rewards_page(results: list[dict], episodes: int) -> str:
-    from rtmr.provenance import machine, today
-
-    lines = [
-        "# Which R_e would make asking again pay?",
-        "",
-        f"Made by `python docs/results/worlds/reask.py {' '.join(r['source'] for r in results)} --episodes {episodes}"
-        f" --rewards` ({machine()}, {today()}); the rule that reads it: [README.md](README.md), \"Which R_e would make"
-        " asking again pay?\", written before it ran. ΔJ = J(H) − J(L) paired by episode over the same"
-        f" {episodes} evaluation episodes as [reask.md](reask.md), each counted under the variant's R_e"
-        " (γ = 0.99), 95 % Student-t interval. Today's R_e is `collision_refund=1 success_reward=1 progress_weight=4`.",
-        "",
+    lines = header(
+        "Which R_e would make asking again pay?", results, episodes, " --rewards", "Which R_e would make asking again pay?",
+        f"ΔJ = J(H) − J(L) paired by episode over the same {episodes} evaluation episodes as [reask.md](reask.md),"
+        " each counted under the variant's R_e (γ = 0.99), 95 % Student-t interval. Today's R_e is"
+        " `collision_refund=1 success_reward=1 progress_weight=4`.")
+    lines += [
         "| collision_refund | success_reward | progress_weight | " + " | ".join(
             " ".join(f"{k}={v}" for k, v in sorted(r["options"].items()) if k in ("view_size", "obstacle_clearance",
                                                                                  "start_distance"))
@@ -156,16 +166,8 @@ def probe(run: Path, episodes: int) -> dict:
     from rtmr.agents.standins import with_reasks
     from rtmr.eval.evaluate import evaluate
     from rtmr.eval.stats import mean_ci
-    from rtmr.train.policy import load_config, load_policy, make_act, make_env
 
-    folder = seed_folder(run)
-    config = load_config(folder)
-    if str(config.method) != "freeze":
-        raise SystemExit(f"{folder} trained {config.method}, not Freeze")
-    env, params = make_env(config, 20)
-    loaded = load_policy(folder)
-    learned = make_act(loaded, env)
-    gamma = float(config.ppo.discounting)
+    folder, config, env, params, learned, gamma = trained_freeze(run)
     out = {"run": str(folder), "options": dict(config.env.options), "gamma": gamma}
     per = {}
     for name, act in (("L", learned), ("H", with_reasks(learned, env))):
@@ -189,18 +191,13 @@ def probe(run: Path, episodes: int) -> dict:
 
 
 def page(results: list[dict], episodes: int) -> str:
-    from rtmr.provenance import machine, today
-
-    lines = [
-        "# Would a learned Freeze that asked again pass?",
-        "",
-        f"Made by `python docs/results/worlds/reask.py {' '.join(r['source'] for r in results)} --episodes {episodes}`"
-        f" ({machine()}, {today()}); the rule that reads it: [README.md](README.md), \"Would a learned Freeze"
-        " that asked again pass?\", written before it ran. Each world's paper-scale Freeze, seed 0, Table 3's"
-        f" evaluation ({episodes} episodes, deterministic, δ = 20): L as trained, H with the Freeze stand-in's"
-        " re-ask added. J: the mean discounted return from the start (the run's γ); ΔJ = J(H) − J(L) paired by"
-        " episode, 95 % Student-t interval (episode noise, one training seed).",
-        "",
+    title = "Would a learned Freeze that asked again pass?"
+    lines = header(
+        title, results, episodes, "", title,
+        f"Each world's paper-scale Freeze, seed 0, Table 3's evaluation ({episodes} episodes, deterministic, δ = 20):"
+        " L as trained, H with the Freeze stand-in's re-ask added. J: the mean discounted return from the start (the"
+        " run's γ); ΔJ = J(H) − J(L) paired by episode, 95 % Student-t interval (episode noise, one training seed).")
+    lines += [
         "| world (`aisle_width=12 robot_routes=floor`) | L: success / collisions / time-outs | L plans | L J |"
         " H: success / collisions / time-outs | H plans | H J | ΔJ | H passes part 1 | H passes part 4 |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
@@ -229,29 +226,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", default=None, help="the page (default: reask.md, or reask_rewards.md with --rewards)")
     ap.add_argument("--rewards", action="store_true", help="count the episodes under every R_e variant instead")
     args = ap.parse_args(argv)
-    if args.rewards:
-        results = []
-        for run in args.runs:
-            r = probe_rewards(Path(run), args.episodes)
-            r["source"] = run
-            print(json.dumps(r), flush=True)
-            results.append(r)
-        out = Path(args.out or HERE / "reask_rewards.md")
-        out.write_text(rewards_page(results, args.episodes))
-        out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
-        print(out.read_text())
-        return
-    args.out = args.out or str(HERE / "reask.md")
+    measure, write, name = (probe_rewards, rewards_page, "reask_rewards.md") if args.rewards else (probe, page, "reask.md")
     results = []
     for run in args.runs:
-        r = probe(Path(run), args.episodes)
+        r = measure(Path(run), args.episodes)
         r["source"] = run
         print(json.dumps(r), flush=True)
         results.append(r)
-    text = page(results, args.episodes)
-    Path(args.out).write_text(text)
-    Path(args.out).with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
-    print(text)
+    out = Path(args.out or HERE / name)
+    out.write_text(write(results, args.episodes))
+    out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+    print(out.read_text())
 
 
 if __name__ == "__main__":
