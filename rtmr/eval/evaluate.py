@@ -88,15 +88,21 @@ def evaluate(
     def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
         out = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))
         if discount is not None:
-            steps = out.pop("steps")  # [T, E] each
-            weights = np.where(steps["active"], np.float64(discount) ** steps["t"], 0.0)
-            out["discounted_return"] = np.sum(weights * steps["reward"], axis=0)
+            steps = out.pop("steps")
+            out["discounted_return"] = discounted_returns(steps, steps["reward"], discount)
         return {k: np.asarray(v)[:keep] for k, v in out.items()}
 
     per_episode = in_chunks(episodes, batch, chunk, progress=progress)
     if not per_episode["done"].all():
         raise RuntimeError("an evaluation episode did not end within the horizon; is 'horizon' the time limit?")
     return {"summary": summarise(per_episode), "episodes": {k: v.tolist() for k, v in per_episode.items()}}
+
+
+def discounted_returns(steps: dict[str, np.ndarray], rewards: np.ndarray, discount: float) -> np.ndarray:
+    """[E] Σ_t γ^t r_t of each episode over the steps it took: ``steps`` a rollout's per-step
+    trace (``active`` and ``t``, [T, E]), ``rewards`` [T, E] paid on those steps."""
+    weights = np.where(steps["active"], np.float64(discount) ** steps["t"], 0.0)
+    return np.sum(weights * rewards, axis=0)
 
 
 def summarise(per_episode: dict[str, np.ndarray]) -> dict[str, float]:

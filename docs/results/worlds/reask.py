@@ -86,7 +86,7 @@ def recorded_returns(env, params, act, episodes: int, gamma: float, batch: int =
 
     from rtmr.core.vector import in_chunks
     from rtmr.envs.episode import outcome_reward
-    from rtmr.eval.evaluate import horizon, make_rollout
+    from rtmr.eval.evaluate import discounted_returns, horizon, make_rollout
 
     n_control = env.n_control
     trained = params.env
@@ -100,9 +100,9 @@ def recorded_returns(env, params, act, episodes: int, gamma: float, batch: int =
     rollout = make_rollout(env, act, horizon(params), trace)
 
     def count(steps, refund, success_reward, weight):
-        scale = weight / float(trained.progress_weight)
-        variant = type("R_e", (), {"success_reward": success_reward, "collision_reward": float(trained.collision_reward),
-                                   "collision_refund": refund})
+        """[T, E] the real-time reward under the variant: ``trained`` with those settings."""
+        variant = trained.replace(collision_refund=jnp.float32(refund), success_reward=jnp.float32(success_reward))
+        scale = weight / float(trained.progress_weight)  # the progress term is linear in its weight
         reward, _ = outcome_reward(jnp.asarray(steps["success"]), jnp.asarray(steps["collision"]),
                                    jnp.asarray(steps["progress"]) * scale, jnp.asarray(steps["progress_before"]) * scale,
                                    variant)
@@ -111,13 +111,12 @@ def recorded_returns(env, params, act, episodes: int, gamma: float, batch: int =
     def chunk(start: int, keep: int) -> dict[str, np.ndarray]:
         steps = jax.device_get(rollout(params, jnp.arange(start, start + batch, dtype=jnp.int32)))["steps"]
         steps = {k: np.asarray(v)[:, :keep] for k, v in steps.items()}  # [T, keep]
-        weights = np.where(steps["active"], np.float64(gamma) ** steps["t"], 0.0)
         today = count(steps, float(trained.collision_refund), float(trained.success_reward),
                       float(trained.progress_weight))
         if not np.allclose(np.where(steps["active"], today, 0.0), np.where(steps["active"], steps["reward"], 0.0),
                            atol=1e-5):
             raise SystemExit("the trained R_e counted from the records differs from the reward the environment paid")
-        return {str(v): np.sum(weights * count(steps, *v), axis=0) for v in VARIANTS}
+        return {str(v): discounted_returns(steps, count(steps, *v), gamma) for v in VARIANTS}
 
     joined = in_chunks(episodes, min(batch, episodes), chunk)
     return {v: joined[str(v)] for v in VARIANTS}
@@ -169,18 +168,16 @@ def probe(run: Path, episodes: int) -> dict:
 
     folder, config, env, params, learned, gamma = trained_freeze(run)
     out = {"run": str(folder), "options": dict(config.env.options), "gamma": gamma}
-    per = {}
+    per, summaries = {}, {}
     for name, act in (("L", learned), ("H", with_reasks(learned, env))):
         result = evaluate(env, params, act, episodes=episodes, discount=gamma)
-        out[name] = rates(result["summary"])
+        summaries[name], out[name] = result["summary"], rates(result["summary"])
         per[name] = np.asarray(result["episodes"]["discounted_return"])
     saved = folder / f"evaluation_delay20_episodes{episodes}.json"
     if saved.is_file():  # L must be the run's own evaluation, or the probe measures something else
         mine = json.loads(saved.read_text())["mean"]
         for key in ("success_rate", "collision_rate", "timeout_rate", "plans_per_episode"):
-            if abs(mine[key] - out["L"][{"success_rate": "success", "collision_rate": "collision",
-                                          "timeout_rate": "timeout", "plans_per_episode": "plans"}[key]]
-                   / (100 if key != "plans_per_episode" else 1)) > 1e-9:
+            if abs(mine[key] - summaries["L"][key]) > 1e-9:
                 raise SystemExit(f"{folder}: L's {key} differs from the run's saved evaluation ({saved.name})")
         out["L_is_the_saved_evaluation"] = True
     diff = mean_ci(per["H"] - per["L"])
