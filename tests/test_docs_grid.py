@@ -114,6 +114,16 @@ def test_confirm_stops_a_world_at_a_clear_seed_0_failure_and_passes_its_preset_t
     assert commands == [["rtmr", "reproduce", "--env", "Warehouse-v2", "--preset", "paper", "--methods", "freeze",
                          "--seeds", "1", "--out", "out", "--initial-plan-probability", "0.05",
                          "--options", "view_size=8"]]
+    # Another order: Fixed (20) first, failing part 3 by 19 points, ends the world before Freeze runs.
+    commands.clear()
+    monkeypatch.setattr(confirm, "means", lambda out, seeds: {"fixed-clock-20": {"success": 61.0, "collision": 38.0,
+                                                                                  "timeout": 1.0, "plans": 4.3}})
+    monkeypatch.setattr("sys.argv", ["confirm.py", "Warehouse-v2", "out", "--order", "fixed-clock-20", "freeze", "avoid"])
+    assert confirm.main() == 1
+    assert [command[command.index("--methods") + 1] for command in commands] == ["fixed-clock-20"]
+    monkeypatch.setattr("sys.argv", ["confirm.py", "Warehouse-v2", "out", "--order", "freeze", "freeze", "avoid"])
+    with pytest.raises(SystemExit):
+        confirm.main()
     judged = confirm.parts({"freeze": {"success": 70.0, "collision": 30.0, "timeout": 0.0},
                             "avoid": {"success": 75.0, "collision": 24.0, "timeout": 1.0},
                             "fixed-clock-20": {"success": 96.5, "collision": 3.0, "timeout": 0.5}})

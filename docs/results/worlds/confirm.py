@@ -1,12 +1,14 @@
 """Confirm a shortlisted world by training (#31 item 4), with the training criterion written in
 README.md ("The grid screen and its criterion") before any grid world ran.
 
-    python docs/results/worlds/confirm.py ENV OUT --options NAME=VALUE ... [--preset P] [rtmr train flags]
+    python docs/results/worlds/confirm.py ENV OUT --options NAME=VALUE ... [--preset P]
+        [--order METHOD METHOD METHOD] [rtmr train flags]
 
 Runs, one at a time (``rtmr reproduce`` at the medium preset unless ``--preset`` names another,
 resuming whatever OUT holds): seed 0
-of Freeze, then Avoid, then Fixed (20); a part that fails on seed 0 by more than 1 point ends the
-world there (the W7 rule); otherwise seeds 1-2 of all three, and the 3-seed means decide. Prints
+of Freeze, then Avoid, then Fixed (20) (``--order`` names another order of the three: it changes
+what a failing world costs, never its verdict); a part that fails on seed 0 by more than 1 point
+ends the world there (the W7 rule); otherwise seeds 1-2 of all three, and the 3-seed means decide. Prints
 each decision; the runs stay in OUT (their rows in OUT/<env>/runs.csv) for the results table.
 Any other flag goes to every run (``--initial-plan-probability 0.05``: a change of training, judged
 by the same criterion).
@@ -84,15 +86,19 @@ def main() -> int:
     parser.add_argument("out")
     parser.add_argument("--options", nargs="*", default=[])
     parser.add_argument("--preset", default="medium", help="the criterion's preset is medium; paper is choice (a)")
+    parser.add_argument("--order", nargs=3, default=list(METHODS), metavar="METHOD",
+                        help=f"the order of seed 0's runs, a permutation of {' '.join(METHODS)}")
     args, flags = parser.parse_known_args()
-    for method in METHODS:  # seed 0, stopping at a clear failure
+    if sorted(args.order) != sorted(METHODS):
+        parser.error(f"--order must name each of {', '.join(METHODS)} once, not {' '.join(args.order)}")
+    for method in args.order:  # seed 0, stopping at a clear failure
         train(args.env, args.out, args.options, method, 1, flags, args.preset)
         judged = report("seed 0", means(args.out, (0,)))
         clear = [n for n, (ok, short) in judged.items() if not ok and short > MARGIN]
         if clear:
             print(f"world fails on seed 0: {'; '.join(clear)}", flush=True)
             return 1
-    for method in METHODS:
+    for method in args.order:
         train(args.env, args.out, args.options, method, 3, flags, args.preset)
     judged = report("seeds 0-2", means(args.out, (0, 1, 2)))
     failed = [n for n, (ok, _) in judged.items() if not ok]
