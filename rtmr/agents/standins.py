@@ -8,7 +8,10 @@ One base rule stands in for a learned policy's own choices (``timing_policy``):
 * **how to move**: towards the goal when it is in view, else along the plan; a dodge: where that
   control would bring the agent within ``dodge`` units of an obstacle's predicted position (each
   obstacle assumed to keep its last step's velocity), the safe control nearest to it is taken
-  instead, and if no control is safe, the one that keeps farthest away.
+  instead, and if no control is safe, the one that keeps farthest away. The dodge reads every
+  obstacle from the state (``sight="state"``, the default) or, in the gridworlds, only those the
+  egocentric image shows (``sight="view"``): at a small view the state's dodge sees robots a
+  learner cannot.
 
 How a control moves the agent is the world's, so the rule reads it from a ``Body``:
 
@@ -82,15 +85,21 @@ class GridBody:
     contact: float  # centre distance at which an obstacle side-on touches the agent, units
     corner_contact: float  # the largest centre distance at which the shapes still touch, units
     reach: float = 0.5  # a waypoint closer than this is reached, units
+    #: the dodge looks only at obstacles whose centre is nearer the agent than this on both axes,
+    #: units: infinite reads every obstacle from the state; ``of(world, sight="view")`` sets the
+    #: view's half side plus the obstacle's half side (a disk's radius: the square around it),
+    #: what the egocentric image shows.
+    sight: float = float("inf")
 
     @classmethod
-    def of(cls, world: Any) -> GridBody:
-        from rtmr.envs.gridworld.geometry import AGENT_HALF
+    def of(cls, world: Any, sight: str = "state") -> GridBody:
+        from rtmr.envs.gridworld.geometry import AGENT_HALF, CELL
 
         box = getattr(world, "obstacle_kind", "box") == "box"
         corner = (2.0**0.5 * (AGENT_HALF + world.obstacle_size) if box
                   else 2.0**0.5 * AGENT_HALF + world.obstacle_size)
-        return cls(contact=float(AGENT_HALF + world.obstacle_size), corner_contact=float(corner))
+        seen = world.view_size * CELL / 2 + world.obstacle_size if sight == "view" else float("inf")
+        return cls(contact=float(AGENT_HALF + world.obstacle_size), corner_contact=float(corner), sight=float(seen))
 
     def obstacle_speed(self, params: Any) -> float:
         """Units per step an obstacle moves at most: 1 in both gridworlds (robots and blobs)."""
@@ -114,8 +123,9 @@ class GridBody:
         es = state.env_state
         predicted = (2 * es.obstacles.position - es.previous_obstacles).astype(jnp.float32)  # [K, 2]
         nxt = (es.agent + AGENT_SPEED * MOVES).astype(jnp.float32)  # [5, 2]
-        clearance = jnp.min(jnp.linalg.norm(nxt[:, None, :] - predicted[None], axis=-1), axis=-1)  # [5]
-        return clearance - dodge
+        seen = jnp.all(jnp.abs(es.obstacles.position - es.agent) < self.sight, axis=-1)  # [K]
+        distance = jnp.where(seen[None], jnp.linalg.norm(nxt[:, None, :] - predicted[None], axis=-1), jnp.inf)
+        return jnp.min(distance, axis=-1) - dodge  # [5]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -194,16 +204,27 @@ class GlideBody:
         return jax.vmap(hold)(jnp.arange(5))
 
 
-def body_for(env: Any) -> GridBody | GlideBody:
-    """The ``Body`` of the real-time ``env``'s world; a ``ConfigError`` for a world the stand-ins
-    cannot move (they read its state: the agent, the obstacles, the plan)."""
+#: What the stand-ins' dodge reads (``body_for``): every obstacle from the state, or only those the
+#: egocentric image shows.
+SIGHTS = ("state", "view")
+
+
+def body_for(env: Any, sight: str = "state") -> GridBody | GlideBody:
+    """The ``Body`` of the real-time ``env``'s world, its dodge reading ``sight`` (``SIGHTS``); a
+    ``ConfigError`` for a world the stand-ins cannot move (they read its state: the agent, the
+    obstacles, the plan)."""
     from rtmr.envs.glide import Glide
     from rtmr.envs.gridworld.env import GridWorld
 
+    if sight not in SIGHTS:
+        raise ConfigError(f"sight={sight!r} is not allowed: the dodge reads {' or '.join(SIGHTS)}")
     world = env.env
     if isinstance(world, GridWorld):
-        return GridBody.of(world)
+        return GridBody.of(world, sight)
     if isinstance(world, Glide):
+        if sight != "state":
+            raise ConfigError(f"sight={sight!r} is not allowed for Glide: its dodge reads the state only "
+                              "(a view-limited dodge is built for the gridworlds)")
         return GlideBody(world.arena)
     raise ConfigError(f"{type(world).__name__} has no stand-in: the stand-ins read the state of a gridworld "
                       "(Warehouse, Evade) or of Glide")
@@ -245,10 +266,11 @@ def timing_policy(n_control: int, dodge: float, body: Any) -> Policy:
     return act
 
 
-def base_rule(env: Any) -> Policy:
-    """The base rule for the real-time ``env`` (``timing_policy`` with its world's ``body_for``),
-    dodging at one unit beyond the largest centre distance at which the shapes still touch."""
-    body = body_for(env)
+def base_rule(env: Any, sight: str = "state") -> Policy:
+    """The base rule for the real-time ``env`` (``timing_policy`` with its world's ``body_for``,
+    whose dodge reads ``sight``), dodging at one unit beyond the largest centre distance at which
+    the shapes still touch."""
+    body = body_for(env, sight)
     return timing_policy(env.n_control, dodge=body.corner_contact + 1.0, body=body)
 
 

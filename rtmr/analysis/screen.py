@@ -14,7 +14,7 @@ within the threat distance, δ × the obstacles' speed + contact).
 from __future__ import annotations
 
 import json as json_lib
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import tyro
@@ -28,12 +28,12 @@ LABELS = {"freeze": "Freeze (stand-in)", "avoid": "Avoid (stand-in)", "timing": 
           "one-plan": "one plan only", "safe-freeze": "Freeze, asks only when safe", "no-obstacles": "no obstacles"}
 
 
-def standin(name: str, env: Any, delay: int):
+def standin(name: str, env: Any, delay: int, sight: str = "state"):
     """The stand-in policy ``name`` of ``STANDINS`` for the real-time ``env`` (its world's
-    ``standins.body_for``): policy(key, state, observation, params)."""
+    ``standins.body_for``, the dodge reading ``sight``): policy(key, state, observation, params)."""
     from rtmr.agents import standins
 
-    base = standins.base_rule(env)
+    base = standins.base_rule(env, sight)
     if name in ("timing", "no-obstacles"):
         return base
     if name == "one-plan":
@@ -44,11 +44,12 @@ def standin(name: str, env: Any, delay: int):
 
 
 def run_standins(names: list[str], env_name: str, options: dict[str, Any], delay: int, episodes: int,
-                 batch: int = 256) -> dict[str, dict[str, float]]:
+                 batch: int = 256, sight: str = "state") -> dict[str, dict[str, float]]:
     """Each stand-in's metrics over the same ``episodes`` evaluation episodes (fractions and
-    per-episode means), on one world. The stand-ins of one world share one compiled rollout (the
-    stand-in is a traced index), so a screen compiles once per world."""
-    return run_worlds([(options, names)], env_name, delay, episodes, batch)[0]
+    per-episode means), on one world, the dodge reading ``sight`` (``standins.SIGHTS``). The
+    stand-ins of one world share one compiled rollout (the stand-in is a traced index), so a screen
+    compiles once per world."""
+    return run_worlds([(options, names)], env_name, delay, episodes, batch, sight=sight)[0]
 
 
 def static_key(env_name: str, options: dict[str, Any]) -> str:
@@ -63,13 +64,13 @@ def static_key(env_name: str, options: dict[str, Any]) -> str:
 
 
 def run_worlds(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, delay: int, episodes: int,
-               batch: int = 256, progress: Any = None) -> list[dict[str, dict[str, float]]]:
+               batch: int = 256, progress: Any = None, sight: str = "state") -> list[dict[str, dict[str, float]]]:
     """``run_standins`` for many worlds: ``worlds`` is [(options, stand-in names)], the result one
     {stand-in: metrics} per world, in order. ``no-obstacles`` runs on the world with every obstacle
     removed (``num_obstacles=0``). Worlds with the same static settings (``static_key``) share one
     compiled rollout, their traced settings passed as arguments, so a grid over clearances or
     distances compiles once per view and floor. ``progress(done, total)`` is called after each
-    world's rollouts of one compile group."""
+    world's rollouts of one compile group; ``sight`` is what the stand-ins' dodge reads."""
     jobs, owners = [], []
     for i, (options, names) in enumerate(worlds):
         present = [n for n in names if n != "no-obstacles"]
@@ -80,13 +81,13 @@ def run_worlds(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, de
             jobs.append(({**options, "num_obstacles": 0}, ["no-obstacles"]))
             owners.append(i)
     out: list[dict[str, dict[str, float]]] = [{} for _ in worlds]
-    for owner, got in zip(owners, _run_jobs(jobs, env_name, delay, episodes, batch, progress)):
+    for owner, got in zip(owners, _run_jobs(jobs, env_name, delay, episodes, batch, progress, sight)):
         out[owner] |= got
     return [{n: r[n] for n in names} for r, (_, names) in zip(out, worlds)]
 
 
 def _run_jobs(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, delay: int, episodes: int,
-              batch: int, progress: Any) -> list[dict[str, dict[str, float]]]:
+              batch: int, progress: Any, sight: str) -> list[dict[str, dict[str, float]]]:
     """``run_worlds`` once each world's stand-ins run on that world as it is."""
     import jax
     import jax.numpy as jnp
@@ -106,7 +107,7 @@ def _run_jobs(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, del
     for (_, steps), members in groups.items():
         env = built[members[0]][0]
         names = list(dict.fromkeys(n for i in members for n in worlds[i][1]))
-        policies = [standin(n, env, delay) for n in names]
+        policies = [standin(n, env, delay, sight) for n in names]
 
         def one(index, key, state, observation, params, policies=policies):
             return jax.lax.switch(index, policies, key, state, observation, params)
@@ -185,6 +186,7 @@ def screen(
     delay: int = 20,
     episodes: int = 1024,
     standins: str = "all",
+    sight: Literal["state", "view"] = "state",
     json: bool = False,
 ) -> dict[str, dict[str, float]] | list[dict[str, Any]]:
     """Measure a world (or a grid of worlds) with scripted stand-ins for the paper's methods, no
@@ -200,6 +202,9 @@ def screen(
         episodes: evaluation episodes per stand-in (the protocol's episodes: the same for every row).
         standins: "all" or a comma-separated list of freeze, avoid, fixed-clock-N, timing, one-plan,
             safe-freeze, no-obstacles.
+        sight: what the stand-ins' dodge reads: "state", every obstacle (the screens published
+            so far), or "view", only those the egocentric image shows (in the gridworlds; at a
+            small view the state's dodge turns from robots a learner cannot see).
         json: print JSON instead of a table.
 
     Returns:
@@ -228,7 +233,7 @@ def screen(
     for cell in cells:  # refuses an unknown setting before anything runs
         probe, _ = rtmr.make(name, delay=delay, **settings, **cell)
         try:
-            body_for(probe)
+            body_for(probe, sight)
         except ConfigError as error:
             raise ConfigError(f"env={env!r} is not allowed: {error}") from None
     names = list(STANDINS) if standins == "all" else [s.strip() for s in standins.split(",")]
@@ -240,10 +245,11 @@ def screen(
     console = Console(stderr=True, log_path=False)
     t0 = time.monotonic()
     report = (lambda done, total: console.log(f"screened {done}/{total} ({time.monotonic() - t0:.0f} s)")) if grid else None
-    got = run_worlds([({**settings, **cell}, names) for cell in cells], name, delay, episodes, progress=report)
+    got = run_worlds([({**settings, **cell}, names) for cell in cells], name, delay, episodes, progress=report,
+                     sight=sight)
     results = [{"options": cell, "standins": r} for cell, r in zip(cells, got)]
     if json:
-        head = {"env": name, "options": settings, "delay": delay, "episodes": episodes}
+        head = {"env": name, "options": settings, "delay": delay, "episodes": episodes, "sight": sight}
         print(json_lib.dumps({**head, "worlds": results} if grid else {**head, "standins": results[0]["standins"]}))
         return results if grid else results[0]["standins"]
     rows = []
@@ -258,5 +264,6 @@ def screen(
               "time-out %", "plans / ep", "goal in view, % of steps"]
     shown = ", ".join(f"{k}={v!r}" for k, v in settings.items()) or "no options"
     print(markdown(header, rows, [False] * (2 if grid else 1) + [True] * 6,
-                   intro=f"{name} ({shown}), δ = {delay}, {episodes} episodes per stand-in, no training."), end="")
+                   intro=f"{name} ({shown}), δ = {delay}, {episodes} episodes per stand-in, the dodge reading "
+                         f"the {sight}, no training."), end="")
     return results if grid else results[0]["standins"]

@@ -7,7 +7,7 @@ import pytest
 import rtmr
 from rtmr.agents import standins
 from rtmr.analysis.screen import run_standins, screen
-from rtmr.core.interface import DOWN, RIGHT, UP
+from rtmr.core.interface import DOWN, RIGHT, UP, observation_parts
 from rtmr.core.validation import ConfigError
 
 
@@ -25,6 +25,38 @@ def test_the_dodge_keeps_a_move_that_is_safe_and_leaves_one_that_is_not():
             assert got == want
         else:  # right would end 4 units from it: the safe move that strays least, a perpendicular one
             assert got in (UP, DOWN)
+
+
+def test_a_dodge_that_reads_the_view_turns_only_from_robots_the_image_shows():
+    env, params = rtmr.make("Warehouse-v2", delay=20, view_size=4)  # the image spans 4 units each side
+    state = env.reset(jax.random.key(0), params).state
+    es = state.env_state
+    agent = jnp.array([40, 40], jnp.int32)
+    dodge = standins.body_for(env).corner_contact + 1.0  # the base rule's, 6.7 units
+    assert standins.body_for(env, "view").sight == 6.0  # a robot (half side 2) shows while its centre is within 6
+    for x, seen in ((45, True), (47, False)):  # standing still, 5 or 7 units to the right
+        obstacles = jnp.full_like(es.obstacles.position, 150).at[0].set(jnp.array([x, 40], jnp.int32))
+        moved = es.replace(agent=agent, obstacles=es.obstacles.replace(position=obstacles), previous_obstacles=obstacles)
+        at = state.replace(env_state=moved)
+        image, _ = observation_parts(env.observe(at, params).base, ())
+        assert bool(jnp.any(image[..., 0] > 0)) == seen  # the obstacle channel agrees with the sight
+        from_state = int(standins.dodged(at, jnp.int32(RIGHT), dodge, standins.body_for(env), params))
+        from_view = int(standins.dodged(at, jnp.int32(RIGHT), dodge, standins.body_for(env, "view"), params))
+        assert from_state != RIGHT  # right would end 3 or 5 units from it, within the dodge
+        assert (from_view != RIGHT) if seen else from_view == RIGHT
+    with pytest.raises(ConfigError, match="sight='far'"):
+        standins.body_for(env, "far")
+    glide, _ = rtmr.make("Glide-v0", delay=20)
+    with pytest.raises(ConfigError, match="sight='view' is not allowed for Glide"):
+        standins.body_for(glide, "view")
+
+
+def test_the_two_dodges_agree_where_the_image_shows_every_robot_in_reach_and_differ_at_a_small_view():
+    names = ["freeze", "fixed-clock-20"]
+    wide = [run_standins(names, "Warehouse-v2", {"view_size": 8}, 20, 32, sight=s) for s in standins.SIGHTS]
+    assert wide[0] == wide[1]
+    small = [run_standins(names, "Warehouse-v2", {"view_size": 4}, 20, 32, sight=s) for s in standins.SIGHTS]
+    assert small[0] != small[1]
 
 
 def test_stand_ins_share_the_protocols_episodes_and_the_methods_fixed_parts():
