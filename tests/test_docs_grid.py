@@ -148,3 +148,31 @@ def test_the_paper_scale_rule_judges_the_freeze_stand_in_with_its_paper_scale_bi
     assert screen.judge("warehouse-paper", world(0.30, 0.01))["shortlisted"]
     assert not screen.judge("warehouse-paper", world(0.28, 0.40))["parts"]["S2"]
     assert screen.judge("warehouse", world(0.28, 0.40))["parts"]["S2"]
+
+
+def test_the_sight_page_picks_rows_by_its_rule_and_adopts_the_dodge_nearer_the_learned_runs(tmp_path):
+    sight = load_script(ROOT / "docs" / "results" / "worlds" / "sight.py", "worlds_sight")
+    aisle = '{"aisle_width": 12, "view_size": 4}'
+    rows = [results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v1", options=aisle, preset="paper"),
+            results_row("fixed-clock-20", 0, 0.61, 0.01, env="Warehouse-v1", options=aisle, preset="paper"),
+            results_row("freeze", 1, 0.50, 0.0, env="Warehouse-v1", options=aisle, preset="paper"),  # seed 1
+            results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v2", options=aisle, preset="paper"),  # the refund
+            results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v1", options='{"view_size": 4}', preset="paper"),
+            results_row("full", 0, 0.44, 0.02, env="Warehouse-v1", options=aisle, preset="paper")]
+    picked = sight.learned_rows(write_results(tmp_path / "runs.csv", rows))
+    assert list(picked["method"]) == ["freeze", "fixed-clock-20"]
+
+    def standin(success, collision):
+        return {"success": success, "collision": collision, "timeout": 1 - success - collision}
+
+    # The state's dodge 14 and 16 points safer than the learner; the view's 2 points off each way.
+    saved = {"episodes": 8, "worlds": {aisle: {
+        "state": {"freeze": standin(0.58, 0.40), "fixed-clock-20": standin(0.77, 0.22)},
+        "view": {"freeze": standin(0.46, 0.52), "fixed-clock-20": standin(0.59, 0.40)}}}}
+    gap = sight.differences(picked, saved)
+    assert gap["state"] == pytest.approx(15.0) and gap["view"] == pytest.approx(2.0)
+    page = sight.render(picked, saved)
+    assert "| Freeze While Planning | 44.0 / 54.0 / 2.0 | 58.0 / 40.0 / 2.0 (+14.0, -14.0) |" in page
+    assert page.rstrip().endswith("the view-limited dodge becomes the screen's default.")
+    saved["worlds"][aisle]["view"] = saved["worlds"][aisle]["state"] | {"freeze": standin(0.20, 0.78)}
+    assert sight.render(picked, saved).rstrip().endswith("keeps the dodge that reads the state.")
