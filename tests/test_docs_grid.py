@@ -176,3 +176,19 @@ def test_the_sight_page_picks_rows_by_its_rule_and_adopts_the_dodge_nearer_the_l
     assert page.rstrip().endswith("the view-limited dodge becomes the screen's default.")
     saved["worlds"][aisle]["view"] = saved["worlds"][aisle]["state"] | {"freeze": standin(0.20, 0.78)}
     assert sight.render(picked, saved).rstrip().endswith("keeps the dodge that reads the state.")
+
+
+def test_the_published_sight_page_is_what_its_rule_makes_of_runs_csv_and_its_stand_ins():
+    import json
+
+    folder = ROOT / "docs" / "results" / "worlds"
+    sight = load_script(folder / "sight.py", "worlds_sight")
+    saved = json.loads((folder / "sight.json").read_text())
+    rows = sight.learned_rows()
+    assert (folder / "sight.md").read_text() == sight.render(rows, saved)
+    # The dodge that reads the state is the grid screen's: the same numbers on the same episodes.
+    grid = json.loads((folder / "grid" / "warehouse-aisles.json").read_text())
+    world = {"aisle_width": 12, "obstacle_clearance": 16.0, "robot_routes": "floor", "start_distance": 48.0, "view_size": 4}
+    state = saved["worlds"]['{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}']["state"]
+    for method in ("freeze", "avoid", "fixed-clock-20"):
+        assert state[method]["success"] == grid["worlds"][json.dumps(world, sort_keys=True)][method]["success"]
