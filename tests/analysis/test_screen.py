@@ -79,6 +79,7 @@ def test_the_command_prints_a_table_and_refuses_what_it_cannot_screen(capsys):
     as_json = screen(env="Warehouse-v2", episodes=4, standins="no-obstacles", json=True)
     printed = json.loads(capsys.readouterr().out)
     assert printed["standins"] == as_json and printed["env"] == "Warehouse-v2" and printed["delay"] == 20
+    assert printed["sight"] == "state"
     with pytest.raises(ConfigError, match="standins='sometimes'"):
         screen(env="Warehouse-v2", episodes=4, standins="sometimes")
     with pytest.raises(ConfigError, match="ToyMaze has no stand-in"):
