@@ -152,12 +152,14 @@ def test_the_paper_scale_rule_judges_the_freeze_stand_in_with_its_paper_scale_bi
 
 def test_the_sight_page_picks_rows_by_its_rule_and_adopts_the_dodge_nearer_the_learned_runs(tmp_path):
     sight = load_script(ROOT / "docs" / "results" / "worlds" / "sight.py", "worlds_sight")
-    aisle = '{"aisle_width": 12, "view_size": 4}'
+    aisle = sight.WORLDS[0]
     rows = [results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v1", options=aisle, preset="paper"),
             results_row("fixed-clock-20", 0, 0.61, 0.01, env="Warehouse-v1", options=aisle, preset="paper"),
             results_row("freeze", 1, 0.50, 0.0, env="Warehouse-v1", options=aisle, preset="paper"),  # seed 1
             results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v2", options=aisle, preset="paper"),  # the refund
             results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v1", options='{"view_size": 4}', preset="paper"),
+            results_row("freeze", 0, 0.44, 0.02, env="Warehouse-v1", preset="paper",  # world 2: not the rule's
+                        options='{"aisle_width": 12, "obstacle_clearance": 8, "robot_routes": "floor", "view_size": 6}'),
             results_row("full", 0, 0.44, 0.02, env="Warehouse-v1", options=aisle, preset="paper")]
     picked = sight.learned_rows(write_results(tmp_path / "runs.csv", rows))
     assert list(picked["method"]) == ["freeze", "fixed-clock-20"]

@@ -4,8 +4,9 @@ more than the learner?", written before this ran.)
     python docs/results/worlds/sight.py [--episodes 1024] [--render]
 
 The learned runs are the rows of ``docs/results/runs.csv`` that the rule names: the paper preset,
-Warehouse-v1 (the R_e without the collision refund), an ``aisle_width`` world, Freeze, Avoid or
-Fixed (20), seed 0, Table 3's evaluation at δ = 20. Each is set beside its method's stand-in on
+Warehouse-v1 (the R_e without the collision refund), worlds 3 and 1 of the aisle shortlist (the
+runs finished when the rule was applied; ``WORLDS``), Freeze, Avoid or Fixed (20), seed 0, Table
+3's evaluation at δ = 20. Each is set beside its method's stand-in on
 the same world and the protocol's episodes (``rtmr.analysis.screen.run_standins``), once with the
 dodge reading every obstacle from the state (the screens published so far) and once reading only
 what the image shows (``sight="view"``). Writes ``sight.json`` (the stand-ins' metrics, per
@@ -24,6 +25,9 @@ RUNS = HERE.parent / "runs.csv"
 METHODS = ("freeze", "avoid", "fixed-clock-20")
 SIGHTS = ("state", "view")
 DELAY = 20
+#: The rule's worlds, as runs.csv writes their options: world 3, then world 1.
+WORLDS = ('{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}',
+          '{"aisle_width": 12, "obstacle_clearance": 8, "robot_routes": "floor", "view_size": 4}')
 
 
 def learned_rows(runs: Path = RUNS):
@@ -31,8 +35,7 @@ def learned_rows(runs: Path = RUNS):
     import pandas as pd
 
     df = pd.read_csv(runs)
-    aisles = df["options"].map(lambda o: "aisle_width" in json.loads(o))
-    keep = ((df["env"] == "Warehouse-v1") & (df["preset"] == "paper") & aisles & df["method"].isin(METHODS)
+    keep = ((df["env"] == "Warehouse-v1") & (df["preset"] == "paper") & df["options"].isin(WORLDS) & df["method"].isin(METHODS)
             & (df["seed"] == 0) & (df["delay"].astype(str) == str(DELAY)) & df["deterministic"])
     return df[keep].reset_index(drop=True)
 
@@ -103,7 +106,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = learned_rows()
     if rows.empty:
-        raise SystemExit(f"{RUNS} has no row the rule names (paper preset, Warehouse-v1, an aisle_width world)")
+        raise SystemExit(f"{RUNS} has no row the rule names (paper preset, Warehouse-v1, worlds 3 and 1)")
     path = HERE / "sight.json"
     saved = json.loads(path.read_text()) if path.exists() else {"episodes": args.episodes, "worlds": {}}
     if not args.render:
