@@ -20,10 +20,11 @@ import argparse
 import json
 from pathlib import Path
 
+from rtmr.agents.standins import SIGHTS  # the page's two stand-in columns, in order
+
 HERE = Path(__file__).resolve().parent
 RUNS = HERE.parent / "runs.csv"
 METHODS = ("freeze", "avoid", "fixed-clock-20")
-SIGHTS = ("state", "view")
 DELAY = 20
 #: The rule's worlds, as runs.csv writes their options: world 3, then world 1.
 WORLDS = ('{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}',
@@ -31,12 +32,13 @@ WORLDS = ('{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}',
 
 
 def learned_rows(runs: Path = RUNS):
-    """The rule's learned runs: a DataFrame of runs.csv rows, in the order they were published."""
-    import pandas as pd
+    """The rule's learned runs: a DataFrame of runs.csv rows (one per run, the first published:
+    ``rtmr.results.select.earliest``), in the order they were published."""
+    from rtmr.results.select import earliest, load
 
-    df = pd.read_csv(runs)
+    df = earliest(load([str(runs)]))
     keep = ((df["env"] == "Warehouse-v1") & (df["preset"] == "paper") & df["options"].isin(WORLDS) & df["method"].isin(METHODS)
-            & (df["seed"] == 0) & (df["delay"].astype(str) == str(DELAY)) & df["deterministic"])
+            & (df["seed"] == 0) & (df["delay"] == str(DELAY)) & df["deterministic"])
     return df[keep].reset_index(drop=True)
 
 
