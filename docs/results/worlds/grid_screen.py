@@ -7,8 +7,6 @@ shortlist rule written there before any of them ran, and ordered for training.
 Writes ``grid/<env>.json`` (every world's stand-in metrics; saved after each compiled group, so an
 interrupted screen resumes where it stopped) and ``grid/<env>.md`` (every candidate, each part of
 the rule, the shortlist in training order). ``--render`` rewrites the page from the JSON alone.
-``--sight view`` screens with the stand-ins' dodge reading only what the image shows
-(``rtmr screen --sight view``), into ``grid/<env>-view.json`` and ``.md``.
 """
 
 from __future__ import annotations
@@ -84,29 +82,22 @@ def key(cell: dict) -> str:
     return json.dumps(cell, sort_keys=True)
 
 
-def stem(family: str, sight: str = "state") -> str:
-    """The name of a screen's files in ``grid/``: the family, ``-view`` for the view-limited dodge."""
-    return family if sight == "state" else f"{family}-{sight}"
-
-
-def screen(family: str, episodes: int, sight: str = "state") -> dict:
-    """Every world's stand-ins, resuming from ``grid/<stem>.json``."""
+def screen(family: str, episodes: int) -> dict:
+    """Every world's stand-ins, resuming from ``grid/<family>.json``."""
     from rtmr.analysis.screen import run_worlds, static_key
 
     env = GRIDS[family][0]
-    path = HERE / f"{stem(family, sight)}.json"
-    fresh = {"env": env, "delay": DELAY, "episodes": episodes, "worlds": {}} | ({"sight": sight} if sight != "state" else {})
-    saved = json.loads(path.read_text()) if path.exists() else fresh
-    if saved["episodes"] != episodes or saved["env"] != env or saved.get("sight", "state") != sight:
-        raise SystemExit(f"{path} holds a screen of {saved['env']} on {saved['episodes']} episodes, the dodge reading "
-                         f"the {saved.get('sight', 'state')}; move it away first")
+    path = HERE / f"{family}.json"
+    saved = json.loads(path.read_text()) if path.exists() else {"env": env, "delay": DELAY, "episodes": episodes, "worlds": {}}
+    if saved["episodes"] != episodes or saved["env"] != env:
+        raise SystemExit(f"{path} holds a screen of {saved['env']} on {saved['episodes']} episodes; move it away first")
     todo = [c for c in cells(family) if key(c) not in saved["worlds"]]
     groups: dict[str, list[dict]] = {}
     for c in todo:
         groups.setdefault(static_key(env, c), []).append(c)
     for members in groups.values():
         t0 = time.monotonic()
-        got = run_worlds([(c, standins(family)) for c in members], env, DELAY, episodes, sight=sight)
+        got = run_worlds([(c, standins(family)) for c in members], env, DELAY, episodes)
         for c, r in zip(members, got):
             saved["worlds"][key(c)] = r
         HERE.mkdir(exist_ok=True)
@@ -161,11 +152,8 @@ def render(family: str, saved: dict) -> str:
               *(f"{LABELS[m]} (shown, not judged)" for m in SHOWN.get(family, []))]
     header = ["world", "fewest plans (no obstacles)", *freeze,
               "Avoid", "Fixed (20)", "worst time-out %", "parts (struck: fails)", "distance"]
-    sight = saved.get("sight", "state")
-    seeing = "" if sight == "state" else f", the dodge reading the {sight}"
-    flag = "" if sight == "state" else f" --sight {sight}"
-    intro = (f"{env}, δ = {saved['delay']}, {saved['episodes']} protocol episodes per stand-in{seeing}, no training "
-             f"(`python docs/results/worlds/grid_screen.py {family}{flag}`); the rule and the order: "
+    intro = (f"{env}, δ = {saved['delay']}, {saved['episodes']} protocol episodes per stand-in, no training "
+             f"(`python docs/results/worlds/grid_screen.py {family}`); the rule and the order: "
              + RULE_PAGES.get(family, "README.md, \"The grid screen and its criterion\"")
              + ". Shortlist in training order: "
              + ("; ".join(f"{i + 1}. `{o}` ({d:.1f})" for i, (d, _, o) in enumerate(sorted(short))) or "none") + ".")
@@ -177,16 +165,13 @@ def main() -> None:
     parser.add_argument("family", choices=sorted(GRIDS))
     parser.add_argument("--episodes", type=int, default=1024)
     parser.add_argument("--render", action="store_true", help="rewrite the page from the saved JSON only")
-    parser.add_argument("--sight", choices=["state", "view"], default="state",
-                        help="what the stand-ins' dodge reads (rtmr screen --sight)")
     args = parser.parse_args()
-    name = stem(args.family, args.sight)
     if args.render:
-        saved = json.loads((HERE / f"{name}.json").read_text())
+        saved = json.loads((HERE / f"{args.family}.json").read_text())
     else:
-        saved = screen(args.family, args.episodes, args.sight)
-    (HERE / f"{name}.md").write_text(render(args.family, saved))
-    print((HERE / f"{name}.md").read_text(), end="")
+        saved = screen(args.family, args.episodes)
+    (HERE / f"{args.family}.md").write_text(render(args.family, saved))
+    print((HERE / f"{args.family}.md").read_text(), end="")
 
 
 if __name__ == "__main__":
