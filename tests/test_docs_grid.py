@@ -194,3 +194,33 @@ def test_the_published_sight_page_is_what_its_rule_makes_of_runs_csv_and_its_sta
     state = saved["worlds"]['{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}']["state"]
     for method in ("freeze", "avoid", "fixed-clock-20"):
         assert state[method]["success"] == grid["worlds"][json.dumps(world, sort_keys=True)][method]["success"]
+
+
+def test_the_shortlist_page_judges_each_paper_scale_world_by_the_criterion_and_draws_it(tmp_path):
+    shortlist = load_script(ROOT / "docs" / "results" / "worlds" / "shortlist.py", "worlds_shortlist")
+    world3 = '{"aisle_width": 12, "robot_routes": "floor", "view_size": 4}'
+    assert shortlist.worlds()[world3] == "3"
+
+    def run(method, success, timeout, **columns):
+        return results_row(method, success=success, timeout=timeout,
+                           **({"env": "Warehouse-v1", "options": world3, "preset": "paper", "episodes": 2048} | columns))
+
+    rows = [run("freeze", 0.44, 0.02), run("avoid", 0.55, 0.01), run("fixed-clock-20", 0.61, 0.01),
+            run("freeze", 0.60, 0.14, env="Warehouse-v2"),  # the refund: another row of the table
+            run("freeze", 0.10, 0.0, seed=1), run("freeze", 0.10, 0.0, preset="medium"),  # not seed 0 / paper
+            run("full", 0.10, 0.0), run("freeze", 0.10, 0.0, options='{"view_size": 4}'),  # not a shortlisted world
+            run("freeze", 0.10, 0.0, env="Warehouse-v0"), run("freeze", 0.10, 0.0, episodes=16)]
+    path = write_results(tmp_path / "runs.csv", rows)
+    judged = shortlist.judged(path)
+    assert [(w["env"], w["name"], sorted(w["rates"])) for w in judged] == [
+        ("Warehouse-v2", "3", ["freeze"]), ("Warehouse-v1", "3", ["avoid", "fixed-clock-20", "freeze"])]
+    refund, plain = judged
+    assert refund["rates"]["freeze"]["timeout"] == pytest.approx(14.0)
+    assert not refund["parts"]["4 freeze times out <= 5 %"][0]  # 9 points over
+    assert plain["parts"]["3 Fixed (20) succeeds in 80-95 %"] == (False, pytest.approx(19.0))
+    assert all(ok for name, (ok, _) in plain["parts"].items() if not name.startswith("3"))
+    page = shortlist.table(path)
+    assert "| 3 | `aisle_width=12` `robot_routes=floor` `view_size=4` | with the collision refund" in page
+    assert page.count("not trained") == 2 and "| 4 (Freeze) by 9.0 |" in page and "| 3 by 19.0 |" in page
+    shortlist.figure(path, tmp_path / "shortlist.png")
+    assert (tmp_path / "shortlist.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

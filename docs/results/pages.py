@@ -158,6 +158,11 @@ SCRIPTS = {
     "docs/results/navix/table.md": ("docs/results/navix/run.py", "table"),
     "docs/results/delays/table.md": ("docs/results/delays/robustness.py", "table"),
     "docs/results/glide/planner_to_default.md": ("docs/results/glide/compare.py", "table"),
+    "docs/results/worlds/shortlist.md": ("docs/results/worlds/shortlist.py", "table"),
+}
+#: Figures drawn by a study's own script from the same table: figure -> (script, its function(RUNS, path)).
+SCRIPT_FIGURES = {
+    "docs/results/worlds/shortlist.png": ("docs/results/worlds/shortlist.py", "figure"),
 }
 
 #: Pages that cannot be made from docs/results/runs.csv, and why.
@@ -193,6 +198,11 @@ def write_all(root: Path, figures: bool = True) -> None:
     for page, (script, function) in SCRIPTS.items():
         (root / page).parent.mkdir(parents=True, exist_ok=True)
         (root / page).write_text(script_text(script, function))
+    if figures:
+        from rtmr.results.scripts import load_script
+
+        for figure, (script, function) in SCRIPT_FIGURES.items():
+            getattr(load_script(ROOT / script), function)(RUNS, root / figure)
 
 
 def check() -> list[str]:
