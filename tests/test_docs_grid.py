@@ -224,3 +224,45 @@ def test_the_shortlist_page_judges_each_paper_scale_world_by_the_criterion_and_d
     assert page.count("not trained") == 2 and "| 4 (Freeze) by 9.0 |" in page and "| 3 by 19.0 |" in page
     shortlist.figure(path, tmp_path / "shortlist.png")
     assert (tmp_path / "shortlist.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_lane_rule_moves_each_threshold_by_its_methods_published_4_pixel_bias():
+    import json
+
+    screen = load_script(ROOT / "docs" / "results" / "worlds" / "grid_screen.py", "grid_screen")
+    shortlist = load_script(ROOT / "docs" / "results" / "worlds" / "shortlist.py", "worlds_shortlist")
+    grid = json.loads((ROOT / "docs" / "results" / "worlds" / "grid" / "warehouse-aisles.json").read_text())["worlds"]
+    bias: dict[str, list[dict]] = {}  # method -> learned − stand-in, points, per run
+    for w in shortlist.judged(ROOT / "docs" / "results" / "runs.csv"):
+        options = json.loads(w["options"])
+        if w["env"] != "Warehouse-v1" or options.get("view_size") != 4:
+            continue
+        cell = {"obstacle_clearance": 16.0, "start_distance": 48.0} | {k: float(v) if k == "obstacle_clearance" else v
+                                                                        for k, v in options.items()}
+        standin = grid[screen.key(cell)]
+        for m, r in w["rates"].items():
+            bias.setdefault(m, []).append({k: r[k] - 100 * standin[m][k] for k in ("success", "collision", "timeout")})
+    assert {m: len(b) for m, b in bias.items()} == {"freeze": 1, "avoid": 1, "fixed-clock-20": 2}  # worlds 3 and 1
+
+    def mean(m, k):
+        return sum(b[k] for b in bias[m]) / len(bias[m])
+
+    rule = screen.RULES["warehouse-lanes"]
+    assert rule["freeze_collision"] == pytest.approx(20 - mean("freeze", "collision"), abs=0.05)
+    assert rule["freeze_success"] == pytest.approx(80 - mean("freeze", "success"), abs=0.05)
+    assert rule["avoid_minus_freeze"] == pytest.approx(mean("freeze", "collision") - mean("avoid", "collision"), abs=0.05)
+    assert rule["fixed_success"] == pytest.approx((80 - mean("fixed-clock-20", "success"),
+                                                   95 - mean("fixed-clock-20", "success")), abs=0.05)
+    assert rule["timeout"] == pytest.approx({m: 5 - mean(m, "timeout") for m in bias}, abs=0.05)
+    assert rule["anchor"]["freeze_collision"][0] == pytest.approx(-mean("freeze", "collision"), abs=0.05)
+    assert rule["anchor"]["fixed_success"][0] == pytest.approx(-mean("fixed-clock-20", "success"), abs=0.05)
+
+    # Time-outs are judged per method: Avoid may time out in 10 %, Fixed (20) not in 7 %.
+    rates = {"collision_waiting": 0.0, "plans": 2.5}
+    world = {"freeze": {**rates, "success": 0.6, "collision": 0.35, "timeout": 0.05},
+             "avoid": {**rates, "success": 0.6, "collision": 0.30, "timeout": 0.10},
+             "fixed-clock-20": {**rates, "success": 0.97, "collision": 0.02, "timeout": 0.01},
+             "no-obstacles": {**rates, "success": 1.0, "collision": 0.0, "timeout": 0.0}}
+    assert screen.judge("warehouse-lanes", world)["shortlisted"]
+    world["fixed-clock-20"] |= {"success": 0.90, "timeout": 0.07}
+    assert screen.judge("warehouse-lanes", world)["parts"] == {"S1": True, "S2": True, "S3": True, "S4": False, "S5": False}

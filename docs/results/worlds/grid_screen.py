@@ -2,7 +2,7 @@
 its criterion"; Glide's in ../glide/README.md), measured by scripted stand-ins, judged by the
 shortlist rule written there before any of them ran, and ordered for training.
 
-    python docs/results/worlds/grid_screen.py warehouse   # or evade, glide, warehouse-paper; [--episodes 1024]
+    python docs/results/worlds/grid_screen.py warehouse   # or any family of GRIDS; [--episodes 1024]
 
 Writes ``grid/<env>.json`` (every world's stand-in metrics; saved after each compiled group, so an
 interrupted screen resumes where it stopped) and ``grid/<env>.md`` (every candidate, each part of
@@ -35,14 +35,17 @@ GRIDS = {
     # README.md, "Denser floors", written before the option existed
     "warehouse-aisles": ("Warehouse-v2", {"aisle_width": [12, 8], "view_size": [4, 6, 8], "robot_routes": ["floor"],
                                           "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
+    # README.md, "If world 5 fails", written before world 5's result and before this screen
+    "warehouse-lanes": ("Warehouse-v2", {"aisle_width": [16, 12], "view_size": [4], "robot_routes": ["lanes"],
+                                         "obstacle_clearance": [16.0, 8.0], "start_distance": [48.0, 96.0]}),
 }
 
 #: Where each family's rule is written, when not in README.md's "The grid screen and its criterion".
 RULE_PAGES = {"glide": "../glide/README.md", "warehouse-paper": "README.md, \"If G8b fails too\"",
-              "warehouse-aisles": "README.md, \"Denser floors\""}
+              "warehouse-aisles": "README.md, \"Denser floors\"", "warehouse-lanes": "README.md, \"If world 5 fails\""}
 
 #: Stand-ins screened beside the judged ones, per family (shown, never judged).
-SHOWN = {"warehouse-paper": ["safe-freeze"], "warehouse-aisles": ["safe-freeze"]}
+SHOWN = {"warehouse-paper": ["safe-freeze"], "warehouse-aisles": ["safe-freeze"], "warehouse-lanes": ["safe-freeze"]}
 
 
 def standins(family: str) -> list[str]:
@@ -71,6 +74,14 @@ RULES = {
 
 
 RULES["warehouse-aisles"] = RULES["warehouse-paper"]  # README.md, "Denser floors": the paper-scale rule unchanged
+# README.md, "If world 5 fails": every threshold moved by its method's 4-pixel bias (learned − stand-in,
+# points) of the paper-scale runs with Warehouse-v1's R_e (world 3's three, world 1's Fixed (20)): Freeze
+# success -14.94, collisions +15.92, time-outs -0.97; Avoid collisions +18.99, time-outs -5.67; Fixed (20)
+# success -16.70 and -16.01 (mean -16.36), time-outs -1.81 and -1.27 (mean -1.54). Time-outs per method.
+RULES["warehouse-lanes"] = {"min_plans": 2.0, "freeze_collision": 4.1, "freeze_success": 94.9,
+                            "avoid_minus_freeze": -3.1, "fixed_success": (96.4, 111.4),
+                            "timeout": {"freeze": 6.0, "avoid": 10.7, "fixed-clock-20": 6.5},
+                            "anchor": {"freeze_collision": (-15.9, 32.0), "fixed_success": (16.4, 90.3)}}
 
 
 def cells(family: str) -> list[dict]:
@@ -112,13 +123,15 @@ def judge(family: str, r: dict) -> dict:
     fc, fs = 100 * r["freeze"]["collision"], 100 * r["freeze"]["success"]
     ac, xs = 100 * r["avoid"]["collision"], 100 * r["fixed-clock-20"]["success"]
     lo, hi = rule["fixed_success"]
-    worst_timeout = max(100 * r[m]["timeout"] for m in ("freeze", "avoid", "fixed-clock-20"))
+    judged = ("freeze", "avoid", "fixed-clock-20")
+    worst_timeout = max(100 * r[m]["timeout"] for m in judged)
+    limit = rule["timeout"] if isinstance(rule["timeout"], dict) else dict.fromkeys(judged, rule["timeout"])
     parts = {
         "S1": r["no-obstacles"]["plans"] >= rule["min_plans"],
         "S2": fc >= rule["freeze_collision"] and fs <= rule["freeze_success"],
         "S3": ac - fc <= rule["avoid_minus_freeze"],
         "S4": lo <= xs <= hi,
-        "S5": worst_timeout <= rule["timeout"],
+        "S5": all(100 * r[m]["timeout"] <= limit[m] for m in judged),
     }
     (bc, pc), (bx, px) = rule["anchor"]["freeze_collision"], rule["anchor"]["fixed_success"]
     distance = abs(fc - bc - pc) + abs(xs - bx - px)
