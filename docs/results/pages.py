@@ -136,9 +136,9 @@ PAGES = [
       for world in ("g8", "g8b")),
     *(_table(f"docs/results/worlds/{world}/paper", f"--env Warehouse-v2 --options '{options}' --preset paper")
       for world, options in AISLE_WORLDS.items()),
-    # worlds 3, 1, 2 and 4 with Warehouse-v1's R_e (collision_refund=0), the R_e screen's pick (README.md there)
+    # worlds 3, 1, 2, 4 and 5 with Warehouse-v1's R_e (collision_refund=0), the R_e screen's pick (README.md there)
     *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{AISLE_WORLDS[world]}' --preset paper")
-      for world in ("a12c", "a12", "a12b", "a12d")),
+      for world in ("a12c", "a12", "a12b", "a12d", "a12e")),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
