@@ -56,7 +56,8 @@ def test_conflicting_rows_and_a_missing_table_are_refused(tmp_path):
         grid_module().grid(str(tmp_path / "missing.csv"))
 
 
-@pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper", "warehouse-aisles"])
+@pytest.mark.parametrize("family", ["warehouse", "evade", "glide", "warehouse-paper", "warehouse-aisles",
+                                    "warehouse-lanes"])
 def test_a_published_grid_screen_page_is_what_its_rule_makes_of_its_measurements(family):
     import json
 
