@@ -35,12 +35,13 @@ def worlds() -> dict[str, str]:
     return {options: NAMES[key] for key, options in {**pages.GRID_WORLDS, **pages.AISLE_WORLDS}.items()}
 
 
-def runs(path: str | Path):
-    """The criterion's runs: runs.csv rows (one per run, ``rtmr.results.select.earliest``)."""
+def runs(path: str | Path, options: list[str]):
+    """The criterion's runs on the worlds ``options``: runs.csv rows (one per run,
+    ``rtmr.results.select.earliest``)."""
     from rtmr.results.select import earliest, load
 
     df = earliest(load([str(path)]))
-    keep = (df["env"].isin(list(R_E)) & (df["preset"] == "paper") & df["options"].isin(list(worlds()))
+    keep = (df["env"].isin(list(R_E)) & (df["preset"] == "paper") & df["options"].isin(options)
             & df["method"].isin(METHODS) & (df["seed"] == 0) & (df["delay"] == "20") & df["deterministic"]
             & (df["episodes"] == 2048))
     return df[keep].reset_index(drop=True)
@@ -50,10 +51,11 @@ def judged(path: str | Path) -> list[dict]:
     """One entry per (R_e, world) that has runs: its name, options, the methods' rates in percent
     and the criterion's parts (``confirm.parts``), in the order of R_E and the shortlists."""
     confirm = load_script(HERE / "confirm.py", "worlds_confirm")
-    df = runs(path)
+    names = worlds()
+    df = runs(path, list(names))
     out = []
     for env in R_E:
-        for options, name in worlds().items():
+        for options, name in names.items():
             rows = df[(df["env"] == env) & (df["options"] == options)]
             if rows.empty:
                 continue
@@ -105,6 +107,7 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
     plt = _pyplot()
     marker = {"freeze": "o", "avoid": "^", "fixed-clock-20": "s"}
     colour = {4: "tab:red", 6: "tab:orange", 8: "tab:blue"}
+    every = judged(path)
     fig, axes = plt.subplots(1, len(R_E), figsize=(11, 5.2), sharey=True)
     for ax, env in zip(axes, R_E):
         ax.axvspan(80, 95, color="tab:green", alpha=0.08, lw=0)
@@ -115,10 +118,9 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
         ax.text(2, 22, "Freeze: ≥ 20 % hit, ≤ 80 % success", fontsize=7.5, color="tab:purple")
         for m in METHODS:
             p = paper_row("Warehouse-v2", m)
-            ax.plot(p[0], p[2], marker="*", color="k", ms=11, ls="none",
-                    )
+            ax.plot(p[0], p[2], marker="*", color="k", ms=11, ls="none")
             ax.annotate(f"paper's {SHORT[m]}", (p[0], p[2]), textcoords="offset points", xytext=(4, 4), fontsize=7)
-        for w in (w for w in judged(path) if w["env"] == env):
+        for w in (w for w in every if w["env"] == env):
             view = json.loads(w["options"]).get("view_size")
             for m, r in w["rates"].items():
                 ax.plot(r["success"], r["collision"], marker=marker[m], color=colour[view], ms=8, ls="none",
