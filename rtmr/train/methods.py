@@ -83,8 +83,17 @@ class Method:
         """The paper's name for the method (Tables 1 and 2): "Freeze While Planning", ..."""
         if self.kind in _LABELS:
             return _LABELS[self.kind]
-        suffix = {"fixed-literal": ", literal", "fixed": ", after arrival"}.get(self.kind, "")
+        suffix = _READING_SUFFIX.get(self.kind, "")
         return f"Fixed Frequency ({self.interval}{suffix})"
+
+    @property
+    def short_label(self) -> str:
+        """A short name for tables and legends: "Freeze", "Avoid", "Full", "Never", "Fixed (20)"
+        (the other readings of Fixed Frequency (N) add theirs: "Fixed (20, literal)")."""
+        if self.kind in _LABELS:
+            return self.kind.capitalize()
+        suffix = _READING_SUFFIX.get(self.kind, "")
+        return f"Fixed ({self.interval}{suffix})"
 
     def code(self) -> "MethodCode":
         """The traced form: the kind's index in ``KINDS`` and N (0 for the unscheduled kinds)."""
@@ -129,6 +138,8 @@ def paper_methods() -> tuple[str, ...]:
     return ("freeze", "avoid", *(f"fixed-clock-{n}" for n in PAPER_INTERVALS), "full")
 
 
+#: How the other readings of Fixed Frequency (N) are told apart from the clock's in a method's name.
+_READING_SUFFIX = {"fixed-literal": ", literal", "fixed": ", after arrival"}
 _LABELS = {"freeze": "Freeze While Planning", "avoid": "Avoid Obstacles While Waiting", "full": "Full Method",
            "never": "Never Plan"}
 

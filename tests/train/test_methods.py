@@ -186,3 +186,10 @@ def test_every_method_runs_in_one_compiled_program():
         executed.add(tuple(np.asarray(got).tolist()))
     assert len(traces) == 1
     assert len(executed) == len(methods)  # the methods really differ on these states
+
+
+@pytest.mark.parametrize("method, short", [("freeze", "Freeze"), ("avoid", "Avoid"), ("full", "Full"),
+                                           ("fixed-clock-20", "Fixed (20)"), ("fixed-literal-10", "Fixed (10, literal)"),
+                                           ("fixed-40", "Fixed (40, after arrival)")])
+def test_short_labels_name_each_method_and_tell_the_readings_apart(method, short):
+    assert parse_method(method).short_label == short
