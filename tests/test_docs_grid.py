@@ -236,8 +236,8 @@ def test_the_lane_rule_moves_each_threshold_by_its_methods_published_4_pixel_bia
     bias: dict[str, list[dict]] = {}  # method -> learned − stand-in, points, per run
     for w in shortlist.judged(ROOT / "docs" / "results" / "runs.csv"):
         options = json.loads(w["options"])
-        if w["env"] != "Warehouse-v1" or options.get("view_size") != 4:
-            continue
+        if w["env"] != "Warehouse-v1" or options.get("view_size") != 4 or options.get("aisle_width") != 12:
+            continue  # the rule's biases: the 12-unit aisle worlds at 4 pixels (worlds 3 and 1), not the lane worlds
         cell = {"obstacle_clearance": 16.0, "start_distance": 48.0} | {k: float(v) if k == "obstacle_clearance" else v
                                                                         for k, v in options.items()}
         standin = grid[screen.key(cell)]

@@ -51,6 +51,10 @@ AISLE_WORLDS = {
     "a12d": '{"aisle_width": 12, ' + FLOOR + ', "view_size": 6}',
     "a12e": '{"aisle_width": 12, ' + FLOOR + ', "start_distance": 96, "view_size": 6}',
 }
+#: The lane screen's shortlist (README.md, "The lane screen"), trained with Warehouse-v1's R_e.
+LANE_WORLDS = {
+    "l1": '{"start_distance": 96, "view_size": 4}',  # robot_routes=lanes, the default, is not written
+}
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
 GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
@@ -136,9 +140,10 @@ PAGES = [
       for world in ("g8", "g8b")),
     *(_table(f"docs/results/worlds/{world}/paper", f"--env Warehouse-v2 --options '{options}' --preset paper")
       for world, options in AISLE_WORLDS.items()),
-    # worlds 3, 1, 2, 4 and 5 with Warehouse-v1's R_e (collision_refund=0), the R_e screen's pick (README.md there)
-    *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{AISLE_WORLDS[world]}' --preset paper")
-      for world in ("a12c", "a12", "a12b", "a12d", "a12e")),
+    # worlds 3, 1, 2, 4 and 5 with Warehouse-v1's R_e (collision_refund=0), the R_e screen's pick (README.md there),
+    # then the lane worlds
+    *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{options}' --preset paper")
+      for world, options in {**AISLE_WORLDS, **LANE_WORLDS}.items()),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "

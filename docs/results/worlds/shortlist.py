@@ -4,9 +4,9 @@ one table and one picture of where each world fails.
     python docs/results/worlds/shortlist.py [RUNS_CSV]   # default docs/results/runs.csv
 
 The runs are the rows of the results table at the paper preset, seed 0, Table 3's evaluation at
-δ = 20, of Freeze, Avoid and Fixed (20) on the worlds the grid and the denser-floor screens
-shortlisted (``pages.GRID_WORLDS``, ``pages.AISLE_WORLDS``), with the collision refund
-(Warehouse-v2) or without it (Warehouse-v1's R_e). Each world's parts are ``confirm.parts``, the
+δ = 20, of Freeze, Avoid and Fixed (20) on the worlds the grid, the denser-floor and the lane
+screens shortlisted (``pages.GRID_WORLDS``, ``pages.AISLE_WORLDS``, ``pages.LANE_WORLDS``), with the
+collision refund (Warehouse-v2) or without it (Warehouse-v1's R_e). Each world's parts are ``confirm.parts``, the
 criterion written in README.md before any of them ran. Prints the table (Markdown) and writes
 ``shortlist.png``: success against collisions per run, the criterion's regions shaded, and the
 line below which a run times out in more than 5 % of episodes.
@@ -19,20 +19,22 @@ import sys
 from pathlib import Path
 
 from rtmr.results.scripts import load_script
+from rtmr.train.methods import parse_method
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
 METHODS = ("freeze", "avoid", "fixed-clock-20")
 #: The R_e of each environment version, as the page names it.
 R_E = {"Warehouse-v2": "with the collision refund (Warehouse-v2)", "Warehouse-v1": "without it (Warehouse-v1's R_e)"}
-#: The worlds' names on README.md: G8, G8b, and the denser-floor shortlist's 1-5.
-NAMES = {"g8": "G8", "g8b": "G8b", "a12": "1", "a12b": "2", "a12c": "3", "a12d": "4", "a12e": "5"}
 
 
 def worlds() -> dict[str, str]:
-    """{options as runs.csv writes them: the world's name}, in the shortlists' order."""
+    """{options as runs.csv writes them: the world's name on README.md}, in the shortlists' order:
+    the grid's G8 and G8b, the denser-floor shortlist's 1-5 and the lane shortlist's L1-L4."""
     pages = load_script(ROOT / "docs" / "results" / "pages.py", "results_pages")
-    return {options: NAMES[key] for key, options in {**pages.GRID_WORLDS, **pages.AISLE_WORLDS}.items()}
+    return {**{options: key[0].upper() + key[1:] for key, options in pages.GRID_WORLDS.items()},
+            **{options: str(i) for i, options in enumerate(pages.AISLE_WORLDS.values(), 1)},
+            **{options: key[0].upper() + key[1:] for key, options in pages.LANE_WORLDS.items()}}
 
 
 def runs(path: str | Path, options: list[str]):
@@ -67,13 +69,10 @@ def judged(path: str | Path) -> list[dict]:
     return out
 
 
-SHORT = {"freeze": "Freeze", "avoid": "Avoid", "fixed-clock-20": "Fixed (20)"}
-
-
 def part_name(name: str) -> str:
     """``confirm.parts``' key -> its short name: ``"1"``, ``"3"``, ``"4 (Freeze)"``."""
     number, method = name.split()[:2]
-    return f"4 ({SHORT[method]})" if number == "4" else number
+    return f"4 ({parse_method(method).short_label})" if number == "4" else number
 
 
 def table(path: str | Path = "docs/results/runs.csv") -> str:
@@ -119,7 +118,7 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
         for m in METHODS:
             p = paper_row("Warehouse-v2", m)
             ax.plot(p[0], p[2], marker="*", color="k", ms=11, ls="none")
-            ax.annotate(f"paper's {SHORT[m]}", (p[0], p[2]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            ax.annotate(f"paper's {parse_method(m).short_label}", (p[0], p[2]), textcoords="offset points", xytext=(4, 4), fontsize=7)
         for w in (w for w in every if w["env"] == env):
             view = json.loads(w["options"]).get("view_size")
             for m, r in w["rates"].items():
@@ -130,7 +129,7 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
         ax.set(xlim=(0, 100), ylim=(0, 100), xlabel="success (%)", title=f"R_e {R_E[env]}")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("collisions (%)")
-    handles = [plt.Line2D([], [], marker=marker[m], color="0.5", ls="none", mec="k", label=SHORT[m])
+    handles = [plt.Line2D([], [], marker=marker[m], color="0.5", ls="none", mec="k", label=parse_method(m).short_label)
                for m in METHODS]
     handles += [plt.Line2D([], [], marker="o", color=c, ls="none", label=f"{v}-pixel view") for v, c in colour.items()]
     handles += [plt.Line2D([], [], marker="*", color="k", ls="none", ms=11, label="the paper (Table 1)")]
