@@ -209,7 +209,7 @@ def test_the_shortlist_page_judges_each_paper_scale_world_by_the_criterion_and_d
     rows = [run("freeze", 0.44, 0.02), run("avoid", 0.55, 0.01), run("fixed-clock-20", 0.61, 0.01),
             run("freeze", 0.60, 0.14, env="Warehouse-v2"),  # the refund: another row of the table
             run("freeze", 0.10, 0.0, seed=1), run("freeze", 0.10, 0.0, preset="medium"),  # not seed 0 / paper
-            run("full", 0.10, 0.0), run("freeze", 0.10, 0.0, options='{"view_size": 4}'),  # not a shortlisted world
+            run("full", 0.10, 0.0), run("freeze", 0.10, 0.0, options='{"view_size": 5}'),  # not a shortlisted world
             run("freeze", 0.10, 0.0, env="Warehouse-v0"), run("freeze", 0.10, 0.0, episodes=16)]
     path = write_results(tmp_path / "runs.csv", rows)
     judged = shortlist.judged(path)
