@@ -105,7 +105,7 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
 
     plt = _pyplot()
     marker = {"freeze": "o", "avoid": "^", "fixed-clock-20": "s"}
-    colour = {4: "tab:red", 6: "tab:orange", 8: "tab:blue"}
+    colour = {4: "tab:red", 6: "tab:orange", 8: "tab:blue", "lanes": "tab:brown"}
     every = judged(path)
     fig, axes = plt.subplots(1, len(R_E), figsize=(11, 5.2), sharey=True)
     for ax, env in zip(axes, R_E):
@@ -120,7 +120,8 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
             ax.plot(p[0], p[2], marker="*", color="k", ms=11, ls="none")
             ax.annotate(f"paper's {parse_method(m).short_label}", (p[0], p[2]), textcoords="offset points", xytext=(4, 4), fontsize=7)
         for w in (w for w in every if w["env"] == env):
-            view = json.loads(w["options"]).get("view_size")
+            options = json.loads(w["options"])  # robots keep to lanes unless robot_routes says otherwise
+            view = options.get("view_size") if options.get("robot_routes") == "floor" else "lanes"
             for m, r in w["rates"].items():
                 ax.plot(r["success"], r["collision"], marker=marker[m], color=colour[view], ms=8, ls="none",
                         mec="k", mew=0.5)
@@ -131,9 +132,11 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
     axes[0].set_ylabel("collisions (%)")
     handles = [plt.Line2D([], [], marker=marker[m], color="0.5", ls="none", mec="k", label=parse_method(m).short_label)
                for m in METHODS]
-    handles += [plt.Line2D([], [], marker="o", color=c, ls="none", label=f"{v}-pixel view") for v, c in colour.items()]
+    handles += [plt.Line2D([], [], marker="o", color=c, ls="none",
+                           label="4-pixel view, robots in lanes" if v == "lanes" else f"{v}-pixel view, open floor")
+                for v, c in colour.items()]
     handles += [plt.Line2D([], [], marker="*", color="k", ls="none", ms=11, label="the paper (Table 1)")]
-    fig.legend(handles=handles, loc="lower center", ncol=7, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=8, fontsize=7.5, frameon=False)
     fig.suptitle("Shortlisted worlds at the paper's scale (seed 0): where each run lies against the criterion",
                  fontsize=10)
     fig.tight_layout(rect=(0, 0.06, 1, 0.96))
