@@ -57,6 +57,7 @@ LANE_WORLDS = {
     "l1": '{"start_distance": 96, "view_size": 4}',
     "l2": '{"view_size": 4}',
     "l3": '{"obstacle_clearance": 8, "start_distance": 96, "view_size": 4}',
+    "l4": '{"obstacle_clearance": 8, "view_size": 4}',
 }
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
