@@ -189,7 +189,8 @@ def test_every_method_runs_in_one_compiled_program():
 
 
 @pytest.mark.parametrize("method, short", [("freeze", "Freeze"), ("avoid", "Avoid"), ("full", "Full"),
-                                           ("fixed-clock-20", "Fixed (20)"), ("fixed-literal-10", "Fixed (10, literal)"),
+                                           ("fixed-clock-20", "Fixed (20)"),
+                                           ("fixed-literal-10", "Fixed (10, literal)"),
                                            ("fixed-40", "Fixed (40, after arrival)")])
 def test_short_labels_name_each_method_and_tell_the_readings_apart(method, short):
     assert parse_method(method).short_label == short

@@ -32,9 +32,9 @@ def worlds() -> dict[str, str]:
     """{options as runs.csv writes them: the world's name on README.md}, in the shortlists' order:
     the grid's G8 and G8b, the denser-floor shortlist's 1-5 and the lane shortlist's L1-L4."""
     pages = load_script(ROOT / "docs" / "results" / "pages.py", "results_pages")
-    return {**{options: key[0].upper() + key[1:] for key, options in pages.GRID_WORLDS.items()},
+    return {**{options: key.capitalize() for key, options in pages.GRID_WORLDS.items()},
             **{options: str(i) for i, options in enumerate(pages.AISLE_WORLDS.values(), 1)},
-            **{options: key[0].upper() + key[1:] for key, options in pages.LANE_WORLDS.items()}}
+            **{options: key.capitalize() for key, options in pages.LANE_WORLDS.items()}}
 
 
 def runs(path: str | Path, options: list[str]):
@@ -105,7 +105,9 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
 
     plt = _pyplot()
     marker = {"freeze": "o", "avoid": "^", "fixed-clock-20": "s"}
-    colour = {4: "tab:red", 6: "tab:orange", 8: "tab:blue", "lanes": "tab:brown"}
+    #: (robot routes, view): colour; robots keep to lanes unless a world's options say otherwise.
+    colour = {("floor", 4): "tab:red", ("floor", 6): "tab:orange", ("floor", 8): "tab:blue",
+              ("lanes", 4): "tab:brown"}
     every = judged(path)
     fig, axes = plt.subplots(1, len(R_E), figsize=(11, 5.2), sharey=True)
     for ax, env in zip(axes, R_E):
@@ -118,12 +120,13 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
         for m in METHODS:
             p = paper_row("Warehouse-v2", m)
             ax.plot(p[0], p[2], marker="*", color="k", ms=11, ls="none")
-            ax.annotate(f"paper's {parse_method(m).short_label}", (p[0], p[2]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            ax.annotate(f"paper's {parse_method(m).short_label}", (p[0], p[2]), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7)
         for w in (w for w in every if w["env"] == env):
-            options = json.loads(w["options"])  # robots keep to lanes unless robot_routes says otherwise
-            view = options.get("view_size") if options.get("robot_routes") == "floor" else "lanes"
+            options = json.loads(w["options"])
+            kind = (options.get("robot_routes", "lanes"), options.get("view_size"))
             for m, r in w["rates"].items():
-                ax.plot(r["success"], r["collision"], marker=marker[m], color=colour[view], ms=8, ls="none",
+                ax.plot(r["success"], r["collision"], marker=marker[m], color=colour[kind], ms=8, ls="none",
                         mec="k", mew=0.5)
                 ax.annotate(w["name"], (r["success"], r["collision"]), textcoords="offset points", xytext=(5, -9),
                             fontsize=7.5)
@@ -132,9 +135,9 @@ def figure(path: str | Path = "docs/results/runs.csv", out: str | Path = HERE / 
     axes[0].set_ylabel("collisions (%)")
     handles = [plt.Line2D([], [], marker=marker[m], color="0.5", ls="none", mec="k", label=parse_method(m).short_label)
                for m in METHODS]
-    handles += [plt.Line2D([], [], marker="o", color=c, ls="none",
-                           label="4-pixel view, robots in lanes" if v == "lanes" else f"{v}-pixel view, open floor")
-                for v, c in colour.items()]
+    floors = {"floor": "open floor", "lanes": "robots in lanes"}
+    handles += [plt.Line2D([], [], marker="o", color=c, ls="none", label=f"{view}-pixel view, {floors[routes]}")
+                for (routes, view), c in colour.items()]
     handles += [plt.Line2D([], [], marker="*", color="k", ls="none", ms=11, label="the paper (Table 1)")]
     fig.legend(handles=handles, loc="lower center", ncol=8, fontsize=7.5, frameon=False)
     fig.suptitle("Shortlisted worlds at the paper's scale (seed 0): where each run lies against the criterion",
