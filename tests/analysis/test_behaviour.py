@@ -110,6 +110,34 @@ def test_timeouts_tell_lost_from_stuck_by_the_goal_seen_and_the_last_request():
     assert np.isnan(summary["timeout_goal_seen_share"]) and np.isnan(summary["timeout_last_request_t"])
 
 
+def test_a_timeout_that_paces_at_an_old_plans_end_shows_a_small_span_an_old_plan_and_its_p_request():
+    # three episodes of 6 steps: a time-out pacing between x = 10 and 12 under a plan 40 steps old;
+    # a time-out walking from x = 0 to 10 (span 10) under a plan 2 steps old; a success far away
+    # (not counted). Spans, ages and P(request) are read over the time-outs' last 50 steps
+    episode = np.repeat(np.arange(3), 6)
+    t = np.tile(np.arange(6), 3)
+    x = np.r_[[10, 12, 10, 12, 10, 12], [0, 2, 4, 6, 8, 10], [0, 50, 100, 0, 50, 100]]
+    plan_age = np.r_[np.arange(35, 41), [0, 0, 0, 0, 1, 2], np.zeros(6)]
+    p_request = np.r_[np.full(6, 0.02), np.full(6, 0.04), np.ones(6)]
+    zeros = np.zeros(len(episode), np.int64)
+    outcome = np.array(["timeout", "timeout", "success"])
+    steps = {"episode": episode, "t": t, "wait": zeros, "request": zeros, "has_plan": zeros + 1,
+             "plan_age": plan_age, "goal_moved": np.zeros(len(episode)), "plan_blocked": np.zeros(len(episode)),
+             "p_request": p_request, "policy_request": zeros, "control": zeros, "agent_x": x, "agent_y": zeros,
+             "deliver": zeros, "discard": zeros, "goal_in_view": zeros, "outcome": outcome[episode]}
+    episodes = {"episode": np.arange(3), "outcome": outcome, "length": np.full(3, 6), **{k: np.zeros(3) for k in (
+        "plans_requested", "plans_delivered", "plans_discarded", "plans_in_flight")}}
+    summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, episodes))
+    assert summary["timeout_span"] == pytest.approx(6.0)  # the median of 2 and 10
+    assert summary["timeout_plan_age"] == pytest.approx(21.0)  # the median of 40 and 2
+    assert summary["timeout_p_request"] == pytest.approx(0.03)
+    assert summary["timeout_still_share"] == 0.0  # pacing is not standing still
+    no_timeouts = {**episodes, "outcome": np.array(["success"] * 3)}
+    summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, {**steps, "outcome": np.full(18, "success")},
+                                                                no_timeouts))
+    assert np.isnan(summary["timeout_span"]) and np.isnan(summary["timeout_plan_age"])
+
+
 def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
     waypoints = jnp.array([[0, 0], [10, 0], [10, 10], [99, 99]], jnp.float32)
     d = behaviour.point_polyline_distance(jnp.array([5, 3]), waypoints, jnp.int32(3))
