@@ -5,6 +5,7 @@ import pathlib
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import rtmr
 from rtmr.agents import standins
@@ -47,3 +48,17 @@ def test_counting_another_r_e_changes_only_what_that_r_e_pays():
     np.testing.assert_allclose(kept[~collision], 0.0, atol=1e-6)
     assert (kept[collision] >= -1e-6).all() and (kept[collision] > 1e-3).any()
     assert set(counted) == set(reask.VARIANTS) and len(reask.VARIANTS) == 12
+
+
+def test_the_pages_label_worlds_by_what_tells_them_apart_and_name_the_trained_r_e():
+    reask = load_reask()
+    r_e = {"collision_refund": 0.0, "success_reward": 1.0, "progress_weight": 4.0}
+    results = [{"options": {"view_size": 4, "collision_refund": 0.0, "start_distance": 96}, "r_e": r_e},
+               {"options": {"view_size": 4, "collision_refund": 0.0}, "r_e": r_e}]
+    common, labels = reask.world_labels(results)
+    assert common == "collision_refund=0.0 view_size=4"
+    assert labels == ["`start_distance=96`", "the shared ones only"]
+    assert reask.trained_r_e(results) == "collision_refund=0 success_reward=1 progress_weight=4"
+    mixed = results + [{"options": {}, "r_e": dict(r_e, collision_refund=1.0)}]
+    with pytest.raises(SystemExit, match="different R_e"):
+        reask.trained_r_e(mixed)

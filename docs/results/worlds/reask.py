@@ -3,6 +3,7 @@ Freeze that asked again pass?", written before this ran.)
 
     python docs/results/worlds/reask.py RUN [RUN ...] [--episodes 2048] [--out docs/results/worlds/reask.md]
     python docs/results/worlds/reask.py RUN [RUN ...] --rewards    # writes reask_rewards.md
+    ... [--rule "SECTION"]    # the README.md section whose rule reads the page (other worlds' probes)
 
 Each RUN is a ``confirm.py`` output folder holding a trained Freeze (``<env>/freeze/seed0``). Its
 policy is evaluated by Table 3's protocol (deterministic, δ = 20, the same episodes) as trained
@@ -66,11 +67,34 @@ def header(title: str, results: list[dict], episodes: int, flags: str, rule: str
             f" the rule that reads it: [README.md](README.md), \"{rule}\", written before it ran. {text}", ""]
 
 
+def world_labels(results: list[dict]) -> tuple[str, list[str]]:
+    """The options every probed world shares (``k=v ...``) and, per world, the rest as a markdown
+    cell (its label; "the shared ones only" for a world with no other)."""
+    def pairs(r):
+        return {f"{k}={v}" for k, v in r["options"].items()}
+
+    common = set.intersection(*(pairs(r) for r in results))
+    rest = [" ".join(sorted(pairs(r) - common)) for r in results]
+    return " ".join(sorted(common)), [f"`{x}`" if x else "the shared ones only" for x in rest]
+
+
+def trained_r_e(results: list[dict]) -> str:
+    """The R_e the probed Freezes were trained with, in ``VARIANTS``' settings."""
+    found = {" ".join(f"{k}={v:g}" for k, v in r["r_e"].items()) for r in results}
+    if len(found) > 1:
+        raise SystemExit(f"the runs were trained with different R_e ({sorted(found)}): probe them separately")
+    return found.pop()
+
+
 def rates(summary: dict) -> dict[str, float]:
     return {"success": 100 * summary["success_rate"], "collision": 100 * summary["collision_rate"],
             "timeout": 100 * summary["timeout_rate"], "plans": summary["plans_per_episode"],
             "J": summary["mean_discounted_return"]}
 
+
+#: The section of README.md whose rule reads the pages unless ``--rule`` names another.
+RULE = "Would a learned Freeze that asked again pass?"
+REWARDS_RULE = "Which R_e would make asking again pay?"
 
 #: The R_e variants of the rule, every combination: (collision_refund, success_reward, progress_weight).
 VARIANTS = [(c, r, w) for c in (1.0, 0.0) for r in (1.0, 2.0, 4.0) for w in (4.0, 1.0)]
@@ -130,7 +154,8 @@ def probe_rewards(run: Path, episodes: int) -> dict:
     folder, config, env, params, learned, gamma = trained_freeze(run)
     per = {name: recorded_returns(env, params, act, episodes, gamma)
            for name, act in (("L", learned), ("H", with_reasks(learned, env)))}
-    out = {"run": str(folder), "options": dict(config.env.options), "variants": []}
+    out = {"run": str(folder), "options": dict(config.env.options), "variants": [],
+           "r_e": {k: float(getattr(params.env, k)) for k in ("collision_refund", "success_reward", "progress_weight")}}
     for v in VARIANTS:
         d = mean_ci(per["H"][v] - per["L"][v])
         out["variants"].append({"collision_refund": v[0], "success_reward": v[1], "progress_weight": v[2],
@@ -139,17 +164,15 @@ def probe_rewards(run: Path, episodes: int) -> dict:
     return out
 
 
-def rewards_page(results: list[dict], episodes: int) -> str:
+def rewards_page(results: list[dict], episodes: int, flags: str, rule: str, probe_page: str) -> str:
+    common, labels = world_labels(results)
     lines = header(
-        "Which R_e would make asking again pay?", results, episodes, " --rewards", "Which R_e would make asking again pay?",
-        f"ΔJ = J(H) − J(L) paired by episode over the same {episodes} evaluation episodes as [reask.md](reask.md),"
-        " each counted under the variant's R_e (γ = 0.99), 95 % Student-t interval. Today's R_e is"
-        " `collision_refund=1 success_reward=1 progress_weight=4`.")
+        "Which R_e would make asking again pay?", results, episodes, flags, rule,
+        f"ΔJ = J(H) − J(L) paired by episode over the same {episodes} evaluation episodes as [{probe_page}]({probe_page}),"
+        " each counted under the variant's R_e (γ = 0.99), 95 % Student-t interval. The trained R_e is"
+        f" `{trained_r_e(results)}`; every world has `{common}`.")
     lines += [
-        "| collision_refund | success_reward | progress_weight | " + " | ".join(
-            " ".join(f"{k}={v}" for k, v in sorted(r["options"].items()) if k in ("view_size", "obstacle_clearance",
-                                                                                 "start_distance"))
-            for r in results) + " |",
+        "| collision_refund | success_reward | progress_weight | " + " | ".join(labels) + " |",
         "|---:|---:|---:|" + "---:|" * len(results),
     ]
     for i, v in enumerate(VARIANTS):
@@ -187,22 +210,20 @@ def probe(run: Path, episodes: int) -> dict:
     return out
 
 
-def page(results: list[dict], episodes: int) -> str:
-    title = "Would a learned Freeze that asked again pass?"
+def page(results: list[dict], episodes: int, flags: str, rule: str) -> str:
+    common, labels = world_labels(results)
     lines = header(
-        title, results, episodes, "", title,
+        "Would a learned Freeze that asked again pass?", results, episodes, flags, rule,
         f"Each world's paper-scale Freeze, seed 0, Table 3's evaluation ({episodes} episodes, deterministic, δ = 20):"
         " L as trained, H with the Freeze stand-in's re-ask added. J: the mean discounted return from the start (the"
         " run's γ); ΔJ = J(H) − J(L) paired by episode, 95 % Student-t interval (episode noise, one training seed).")
     lines += [
-        "| world (`aisle_width=12 robot_routes=floor`) | L: success / collisions / time-outs | L plans | L J |"
+        f"| world (`{common}`) | L: success / collisions / time-outs | L plans | L J |"
         " H: success / collisions / time-outs | H plans | H J | ΔJ | H passes part 1 | H passes part 4 |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
-    for r in results:
-        options = " ".join(f"{k}={v}" for k, v in sorted(r["options"].items())
-                           if k not in ("aisle_width", "robot_routes"))
-        cells = [f"`{options}`"]
+    for r, label in zip(results, labels):
+        cells = [label]
         for name in ("L", "H"):
             m = r[name]
             cells += [f"{m['success']:.1f} / {m['collision']:.1f} / {m['timeout']:.1f} %", f"{m['plans']:.2f}",
@@ -222,16 +243,24 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=2048)
     ap.add_argument("--out", default=None, help="the page (default: reask.md, or reask_rewards.md with --rewards)")
     ap.add_argument("--rewards", action="store_true", help="count the episodes under every R_e variant instead")
+    ap.add_argument("--rule", default=None, help="the README.md section whose rule reads the page (default: the"
+                    " section of the aisle worlds' probe, or of their R_e screen with --rewards)")
     args = ap.parse_args(argv)
-    measure, write, name = (probe_rewards, rewards_page, "reask_rewards.md") if args.rewards else (probe, page, "reask.md")
+    out = Path(args.out or HERE / ("reask_rewards.md" if args.rewards else "reask.md"))
+    rule = args.rule or (REWARDS_RULE if args.rewards else RULE)
+    flags = (" --rewards" if args.rewards else "") + (f" --out {args.out}" if args.out else "")
+    flags += f' --rule "{args.rule}"' if args.rule else ""
     results = []
     for run in args.runs:
-        r = measure(Path(run), args.episodes)
+        r = (probe_rewards if args.rewards else probe)(Path(run), args.episodes)
         r["source"] = run
         print(json.dumps(r), flush=True)
         results.append(r)
-    out = Path(args.out or HERE / name)
-    out.write_text(write(results, args.episodes))
+    if args.rewards:  # the L/H page of the same runs: the rewards page's name less "_rewards"
+        text = rewards_page(results, args.episodes, flags, rule, out.name.replace("_rewards", ""))
+    else:
+        text = page(results, args.episodes, flags, rule)
+    out.write_text(text)
     out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
     print(out.read_text())
 
