@@ -124,7 +124,8 @@ def analyze_runs(
         params = params.replace(delay=distribution)
         mode = config.eval.deterministic if deterministic is None else deterministic
         described = distribution.describe()  # "fixed(20)" is written "20"
-        meta = {"run": str(run), "env": config.env.name, "method": config.method, "preset": config.preset,
+        meta = {"run": str(run), "env": config.env.name, "options": dict(config.env.options),
+                "method": config.method, "preset": config.preset,
                 "delay": described[6:-1] if described.startswith("fixed(") else described,
                 "deterministic": bool(mode), "seed": config.seed + seed_index, "machine": machine(), "name": name,
                 # what the figures add to the method where several runs share it

@@ -35,14 +35,22 @@ def run_label(meta: dict[str, Any]) -> str:
     return f"{meta.get('method')} ({mode_name(meta)})" + (f" · {tag}" if tag else "")
 
 
+def world_label(meta: dict[str, Any]) -> str:
+    """``Warehouse-v2``, or ``Warehouse-v2 (collision_refund=0.0 view_size=4)`` for a run trained
+    with environment options: the world as trained, not only its registered name."""
+    options = " ".join(f"{k}={v}" for k, v in sorted((meta.get("options") or {}).items()))
+    return f"{meta.get('env')}" + (f" ({options})" if options else "")
+
+
 def title(records: Sequence[Behaviour], what: str) -> str:
-    """``what`` and the setting: env · method(s) · preset · δ · mode · episodes (``head_and_fit``
-    wraps it to the figure's width)."""
+    """``what`` and the setting: world(s) · method(s) · preset · δ · mode · episodes
+    (``head_and_fit`` wraps it to the figure's width)."""
     metas = [r.meta for r in records]
     def joined(key):
         return ", ".join(dict.fromkeys(str(m.get(key)) for m in metas))
+    worlds = ", ".join(dict.fromkeys(world_label(m) for m in metas))
     methods = ", ".join(run_label(m) for m in metas)
-    return (f"{what}\n{joined('env')} · {methods} · preset {joined('preset')} · δ={joined('delay')} · "
+    return (f"{what}\n{worlds} · {methods} · preset {joined('preset')} · δ={joined('delay')} · "
             f"{joined('episodes')} episodes")
 
 

@@ -360,3 +360,16 @@ def test_first_request_is_the_earliest_per_episode_and_episodes_without_one_are_
     records = behaviour.Behaviour({}, {"episode": episode, "t": t, "request": request}, {"episode": np.arange(3)})
     first = behaviour.first_request_steps(records)
     np.testing.assert_array_equal(first, [2.0, np.nan, 0.0])
+
+
+def test_a_figure_title_names_the_world_as_trained_with_its_options():
+    from rtmr.analysis.figures import title
+    from rtmr.analysis.records import Behaviour
+
+    meta = {"env": "Warehouse-v2", "method": "freeze", "preset": "paper", "delay": "20", "deterministic": True,
+            "episodes": 2048}
+    lanes = Behaviour({**meta, "options": {"view_size": 4, "collision_refund": 0.0}}, {}, {})
+    plain = Behaviour({**meta, "options": {}}, {}, {})
+    assert "Warehouse-v2 (collision_refund=0.0 view_size=4) · freeze" in title([lanes], "x")
+    assert "\nWarehouse-v2 · freeze" in title([plain], "x")
+    assert "Warehouse-v2 (collision_refund=0.0 view_size=4), Warehouse-v2 ·" in title([lanes, plain], "x")
