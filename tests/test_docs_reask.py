@@ -62,3 +62,19 @@ def test_the_pages_label_worlds_by_what_tells_them_apart_and_name_the_trained_r_
     mixed = results + [{"options": {}, "r_e": dict(r_e, collision_refund=1.0)}]
     with pytest.raises(SystemExit, match="different R_e"):
         reask.trained_r_e(mixed)
+
+
+def test_reasks_only_at_given_positions_are_added_there_and_nowhere_else():
+    env, params = rtmr.make("Warehouse-v2", delay=5, view_size=8, horizon=150)
+
+    def follow(keys, states, observations):  # follows its plan and never asks: every request is added
+        control = jax.vmap(follow_plan_control)(states.plan, states.env_state.agent)
+        return jnp.where(states.plan.is_empty, STAY, control).astype(jnp.int32)
+
+    shape = (env.env.floor.roads.shape)
+    plans = {}
+    for name, only_at in (("anywhere", None), ("nowhere", np.zeros(shape, bool)), ("everywhere", np.ones(shape, bool))):
+        act = standins.with_reasks(follow, env, only_at=only_at)
+        plans[name] = evaluate(env, params, act, episodes=16, batch=16)["summary"]["plans_per_episode"]
+    assert plans["nowhere"] == 0.0 and plans["anywhere"] > 0.0
+    assert plans["everywhere"] == plans["anywhere"]

@@ -283,18 +283,27 @@ def with_method(base: Policy, method: str, env: Any) -> Policy:
                                                                 base(key, state, observation, params))
 
 
-def with_reasks(act: Callable[[jax.Array, Any, Any], jax.Array], env: Any) -> Callable[[jax.Array, Any, Any], jax.Array]:
+def with_reasks(act: Callable[[jax.Array, Any, Any], jax.Array], env: Any,
+                only_at: Any = None) -> Callable[[jax.Array, Any, Any], jax.Array]:
     """A batched policy (``act(keys [E], states [E], observations [E]) -> joint actions [E]``, a
     trained one's ``rtmr.train.policy.make_act`` say, its method applied) that also asks whenever
     the base rule would (``reask_due``): its own control and its own requests are kept, and a
     request is added where it asked for none. What a learned policy would do if it asked again as
-    the stand-ins do; since nothing is then in flight, an added request discards nothing."""
+    the stand-ins do; since nothing is then in flight, an added request discards nothing.
+
+    ``only_at`` ([H + 1, W + 1] bool over a gridworld's integer agent centres, indexed [y, x]; e.g.
+    ``rtmr.envs.warehouse.layout.out_of_the_way``): add a request only where the agent stands on a
+    True position, such as where no robot can reach a Freeze that waits."""
     body = body_for(env)
     n_control = env.n_control
+    where = None if only_at is None else jnp.asarray(only_at, bool)
 
     def wrapped(keys: jax.Array, states: Any, observations: Any) -> jax.Array:
         action = act(keys, states, observations)
         due = jax.vmap(lambda s, o: reask_due(s, o, body))(states, observations)
+        if where is not None:
+            agent = states.env_state.agent  # [E, 2] int (x, y) world units
+            due = due & where[agent[:, 1], agent[:, 0]]
         return jnp.where(due & (action < n_control), action + n_control, action).astype(jnp.int32)
 
     return wrapped

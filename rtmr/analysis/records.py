@@ -334,7 +334,9 @@ def write_table(path: str | Path, table: dict[str, np.ndarray]) -> None:
 
 
 def read_table(path: str | Path) -> dict[str, np.ndarray]:
-    """The inverse of ``write_table``: numeric columns as float64 (NaN for empty), text as str."""
+    """The inverse of ``write_table``: a column of whole numbers without empty cells as int64 (so
+    ``episode`` indexes the episode table again, as ``last_steps`` does), other numeric columns as
+    float64 (NaN for empty), text as str."""
     with gzip.open(path, "rt") as f:
         header = f.readline().rstrip("\n").split(",")
         cells = [line.rstrip("\n").split(",") for line in f]
@@ -342,9 +344,12 @@ def read_table(path: str | Path) -> dict[str, np.ndarray]:
     for i, name in enumerate(header):
         column = [row[i] for row in cells]
         try:
-            table[name] = np.array([float(c) if c else np.nan for c in column])
+            values = np.array([float(c) if c else np.nan for c in column])
         except ValueError:
             table[name] = np.array(column)
+            continue
+        whole = all(c.lstrip("-").isdigit() for c in column)
+        table[name] = values.astype(np.int64) if whole and column else values
     return table
 
 

@@ -373,3 +373,19 @@ def test_a_figure_title_names_the_world_as_trained_with_its_options():
     assert "Warehouse-v2 (collision_refund=0.0 view_size=4) · freeze" in title([lanes], "x")
     assert "\nWarehouse-v2 · freeze" in title([plain], "x")
     assert "Warehouse-v2 (collision_refund=0.0 view_size=4), Warehouse-v2 ·" in title([lanes, plain], "x")
+
+
+def test_records_read_back_index_their_episodes_again(tmp_path):
+    # whole-number columns come back as integers, so the read-back records serve last_steps
+    steps = {"episode": np.array([0, 0, 1, 1]), "t": np.array([0, 1, 0, 1]), "agent_x": np.array([1.5, 2.0, 3.0, 4.25]),
+             "plan_distance": np.array([np.nan, 1.0, 2.0, 3.0]), "outcome": np.array(["timeout"] * 2 + ["success"] * 2)}
+    episodes = {"episode": np.arange(2), "length": np.array([2, 2]), "outcome": np.array(["timeout", "success"])}
+    for kind, table in (("steps", steps), ("episodes", episodes)):
+        behaviour.write_table(tmp_path / f"{kind}.csv.gz", table)
+    back = {kind: behaviour.read_table(tmp_path / f"{kind}.csv.gz") for kind in ("steps", "episodes")}
+    assert back["steps"]["episode"].dtype == np.int64 and back["episodes"]["length"].dtype == np.int64
+    assert back["steps"]["agent_x"].dtype == np.float64 and np.isnan(back["steps"]["plan_distance"][0])
+    np.testing.assert_allclose(back["steps"]["agent_x"], steps["agent_x"])
+    assert back["steps"]["outcome"].tolist() == steps["outcome"].tolist()
+    rows = behaviour.last_steps(behaviour.Behaviour({}, back["steps"], back["episodes"]), n=1)
+    assert rows.tolist() == [False, True, False, False]

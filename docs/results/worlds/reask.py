@@ -4,6 +4,7 @@ Freeze that asked again pass?", written before this ran.)
     python docs/results/worlds/reask.py RUN [RUN ...] [--episodes 2048] [--out docs/results/worlds/reask.md]
     python docs/results/worlds/reask.py RUN [RUN ...] --rewards    # writes reask_rewards.md
     ... [--rule "SECTION"]    # the README.md section whose rule reads the page (other worlds' probes)
+    ... --refuges             # H re-asks only out of every robot's way (a Warehouse floor's refuges)
 
 Each RUN is a ``confirm.py`` output folder holding a trained Freeze (``<env>/freeze/seed0``). Its
 policy is evaluated by Table 3's protocol (deterministic, δ = 20, the same episodes) as trained
@@ -86,10 +87,16 @@ def trained_r_e(results: list[dict]) -> str:
     return found.pop()
 
 
-def rates(summary: dict) -> dict[str, float]:
+def rates(result: dict) -> dict[str, float]:
+    """An ``evaluate`` result's rates (%), plans and J, with the collisions while a plan was in
+    progress (for Freeze: hit standing still while waiting)."""
+    from rtmr.analysis.screen import in_flight_at_end
+
+    summary, episodes = result["summary"], result["episodes"]
+    waiting = np.asarray(episodes["collision"], bool) & in_flight_at_end(episodes)
     return {"success": 100 * summary["success_rate"], "collision": 100 * summary["collision_rate"],
-            "timeout": 100 * summary["timeout_rate"], "plans": summary["plans_per_episode"],
-            "J": summary["mean_discounted_return"]}
+            "collision_waiting": 100 * float(waiting.mean()), "timeout": 100 * summary["timeout_rate"],
+            "plans": summary["plans_per_episode"], "J": summary["mean_discounted_return"]}
 
 
 #: The section of README.md whose rule reads the pages unless ``--rule`` names another.
@@ -146,14 +153,27 @@ def recorded_returns(env, params, act, episodes: int, gamma: float, batch: int =
     return {v: joined[str(v)] for v in VARIANTS}
 
 
-def probe_rewards(run: Path, episodes: int) -> dict:
-    """ΔJ = J(H) − J(L) under every variant of ``VARIANTS``, paired by episode."""
+def reasking(learned, env, refuges: bool):
+    """H: ``learned`` with the Freeze stand-in's re-ask added, anywhere or (``refuges``) only out of
+    every robot's way (``rtmr.envs.warehouse.layout.out_of_the_way``, a Warehouse world's)."""
     from rtmr.agents.standins import with_reasks
+    from rtmr.envs.warehouse import layout
+
+    if not refuges:
+        return with_reasks(learned, env)
+    floor = getattr(env.env, "floor", None)
+    if floor is None:
+        raise SystemExit("--refuges needs a Warehouse world (its floor says where the robots cannot reach)")
+    return with_reasks(learned, env, only_at=layout.out_of_the_way(floor))
+
+
+def probe_rewards(run: Path, episodes: int, refuges: bool = False) -> dict:
+    """ΔJ = J(H) − J(L) under every variant of ``VARIANTS``, paired by episode."""
     from rtmr.eval.stats import mean_ci
 
     folder, config, env, params, learned, gamma = trained_freeze(run)
     per = {name: recorded_returns(env, params, act, episodes, gamma)
-           for name, act in (("L", learned), ("H", with_reasks(learned, env)))}
+           for name, act in (("L", learned), ("H", reasking(learned, env, refuges)))}
     out = {"run": str(folder), "options": dict(config.env.options), "variants": [],
            "r_e": {k: float(getattr(params.env, k)) for k in ("collision_refund", "success_reward", "progress_weight")}}
     for v in VARIANTS:
@@ -184,17 +204,16 @@ def rewards_page(results: list[dict], episodes: int, flags: str, rule: str, prob
     return "\n".join(lines) + "\n"
 
 
-def probe(run: Path, episodes: int) -> dict:
-    from rtmr.agents.standins import with_reasks
+def probe(run: Path, episodes: int, refuges: bool = False) -> dict:
     from rtmr.eval.evaluate import evaluate
     from rtmr.eval.stats import mean_ci
 
     folder, config, env, params, learned, gamma = trained_freeze(run)
     out = {"run": str(folder), "options": dict(config.env.options), "gamma": gamma}
     per, summaries = {}, {}
-    for name, act in (("L", learned), ("H", with_reasks(learned, env))):
+    for name, act in (("L", learned), ("H", reasking(learned, env, refuges))):
         result = evaluate(env, params, act, episodes=episodes, discount=gamma)
-        summaries[name], out[name] = result["summary"], rates(result["summary"])
+        summaries[name], out[name] = result["summary"], rates(result)
         per[name] = np.asarray(result["episodes"]["discounted_return"])
     saved = folder / f"evaluation_delay20_episodes{episodes}.json"
     if saved.is_file():  # L must be the run's own evaluation, or the probe measures something else
@@ -210,23 +229,25 @@ def probe(run: Path, episodes: int) -> dict:
     return out
 
 
-def page(results: list[dict], episodes: int, flags: str, rule: str) -> str:
+def page(results: list[dict], episodes: int, flags: str, rule: str, refuges: bool = False) -> str:
     common, labels = world_labels(results)
     lines = header(
         "Would a learned Freeze that asked again pass?", results, episodes, flags, rule,
         f"Each world's paper-scale Freeze, seed 0, Table 3's evaluation ({episodes} episodes, deterministic, δ = 20):"
-        " L as trained, H with the Freeze stand-in's re-ask added. J: the mean discounted return from the start (the"
+        " L as trained, H with the Freeze stand-in's re-ask added"
+        + (" only where the agent is out of every robot's way (`layout.out_of_the_way`)" if refuges else "") + ". J: the mean discounted return from the start (the"
         " run's γ); ΔJ = J(H) − J(L) paired by episode, 95 % Student-t interval (episode noise, one training seed).")
     lines += [
-        f"| world (`{common}`) | L: success / collisions / time-outs | L plans | L J |"
-        " H: success / collisions / time-outs | H plans | H J | ΔJ | H passes part 1 | H passes part 4 |",
+        f"| world (`{common}`) | L: success / collisions (while waiting) / time-outs | L plans | L J |"
+        " H: success / collisions (while waiting) / time-outs | H plans | H J | ΔJ | H passes part 1 | H passes part 4 |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for r, label in zip(results, labels):
         cells = [label]
         for name in ("L", "H"):
             m = r[name]
-            cells += [f"{m['success']:.1f} / {m['collision']:.1f} / {m['timeout']:.1f} %", f"{m['plans']:.2f}",
+            cells += [f"{m['success']:.1f} / {m['collision']:.1f} ({m['collision_waiting']:.1f}) / {m['timeout']:.1f} %",
+                      f"{m['plans']:.2f}",
                       f"{m['J']:.3f}"]
         d = r["J_diff"]
         cells.append(f"{d['mean']:+.3f} ± {d['half_width']:.3f}")
@@ -243,23 +264,25 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=2048)
     ap.add_argument("--out", default=None, help="the page (default: reask.md, or reask_rewards.md with --rewards)")
     ap.add_argument("--rewards", action="store_true", help="count the episodes under every R_e variant instead")
+    ap.add_argument("--refuges", action="store_true", help="add the re-ask only out of every robot's way")
     ap.add_argument("--rule", default=None, help="the README.md section whose rule reads the page (default: the"
                     " section of the aisle worlds' probe, or of their R_e screen with --rewards)")
     args = ap.parse_args(argv)
     out = Path(args.out or HERE / ("reask_rewards.md" if args.rewards else "reask.md"))
     rule = args.rule or (REWARDS_RULE if args.rewards else RULE)
-    flags = (" --rewards" if args.rewards else "") + (f" --out {args.out}" if args.out else "")
+    flags = (" --rewards" if args.rewards else "") + (" --refuges" if args.refuges else "")
+    flags += f" --out {args.out}" if args.out else ""
     flags += f' --rule "{args.rule}"' if args.rule else ""
     results = []
     for run in args.runs:
-        r = (probe_rewards if args.rewards else probe)(Path(run), args.episodes)
+        r = (probe_rewards if args.rewards else probe)(Path(run), args.episodes, args.refuges)
         r["source"] = run
         print(json.dumps(r), flush=True)
         results.append(r)
     if args.rewards:  # the L/H page of the same runs: the rewards page's name less "_rewards"
         text = rewards_page(results, args.episodes, flags, rule, out.name.replace("_rewards", ""))
     else:
-        text = page(results, args.episodes, flags, rule)
+        text = page(results, args.episodes, flags, rule, args.refuges)
     out.write_text(text)
     out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
     print(out.read_text())
