@@ -1,5 +1,5 @@
 """Where do trained Freezes wait? The share of their requests and waiting steps made out of every
-robot's way (#31; README.md, "Why do the lane Freezes time out?").
+robot's way (#31; README.md, "The lane probe", where it is read).
 
     python docs/results/worlds/refuges.py ANALYSIS [ANALYSIS ...] [--out docs/results/worlds/refuges.md]
 
@@ -71,7 +71,8 @@ def page(results: list[dict], command: str) -> str:
              f"Made by `{command}` ({machine()}, {today()}) from `rtmr analyze` records (Table 3's evaluation as each"
              " analysis ran it). *Out of the way*: an agent position no robot can ever touch"
              " (`rtmr.envs.warehouse.layout.out_of_the_way`: more than 3 units, Chebyshev, from every lane; the open"
-             " floor, `robot_routes=floor`, has none, so its runs read 0 % by construction). The rule that reads it: [README.md](README.md), \"Why do the lane Freezes time out?\".",
+             " floor, `robot_routes=floor`, has none, so its runs read 0 % by construction). Read in [README.md](README.md),"
+             " \"The lane probe\" (a measurement made after that probe, not a rule's).",
              "",
              "| run | method | collisions (while waiting) | time-outs | requests out of the way | waiting steps out of"
              " the way | all steps out of the way | time-outs' last 50 steps out of the way |",
