@@ -188,7 +188,8 @@ def rewards_page(results: list[dict], episodes: int, flags: str, rule: str, prob
     common, labels = world_labels(results)
     lines = header(
         "Which R_e would make asking again pay?", results, episodes, flags, rule,
-        f"ΔJ = J(H) − J(L) paired by episode over the same {episodes} evaluation episodes as [{probe_page}]({probe_page}),"
+        f"ΔJ = J(H) − J(L) paired by episode over the same {episodes} evaluation episodes as"
+        f" [{probe_page}]({probe_page}),"
         " each counted under the variant's R_e (γ = 0.99), 95 % Student-t interval. The trained R_e is"
         f" `{trained_r_e(results)}`; every world has `{common}`.")
     lines += [
@@ -235,20 +236,22 @@ def page(results: list[dict], episodes: int, flags: str, rule: str, refuges: boo
         "Would a learned Freeze that asked again pass?", results, episodes, flags, rule,
         f"Each world's paper-scale Freeze, seed 0, Table 3's evaluation ({episodes} episodes, deterministic, δ = 20):"
         " L as trained, H with the Freeze stand-in's re-ask added"
-        + (" only where the agent is out of every robot's way (`layout.out_of_the_way`)" if refuges else "") + ". J: the mean discounted return from the start (the"
-        " run's γ); ΔJ = J(H) − J(L) paired by episode, 95 % Student-t interval (episode noise, one training seed).")
+        + (" only where the agent is out of every robot's way (`layout.out_of_the_way`)" if refuges else "")
+        + ". J: the mean discounted return from the start (the run's γ); ΔJ = J(H) − J(L) paired by episode,"
+        " 95 % Student-t interval (episode noise, one training seed).")
     lines += [
         f"| world (`{common}`) | L: success / collisions (while waiting) / time-outs | L plans | L J |"
-        " H: success / collisions (while waiting) / time-outs | H plans | H J | ΔJ | H passes part 1 | H passes part 4 |",
+        " H: success / collisions (while waiting) / time-outs | H plans | H J | ΔJ | H passes part 1 |"
+        " H passes part 4 |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for r, label in zip(results, labels):
         cells = [label]
         for name in ("L", "H"):
             m = r[name]
-            cells += [f"{m['success']:.1f} / {m['collision']:.1f} ({m['collision_waiting']:.1f}) / {m['timeout']:.1f} %",
-                      f"{m['plans']:.2f}",
-                      f"{m['J']:.3f}"]
+            outcomes = (f"{m['success']:.1f} / {m['collision']:.1f} ({m['collision_waiting']:.1f}) /"
+                        f" {m['timeout']:.1f} %")
+            cells += [outcomes, f"{m['plans']:.2f}", f"{m['J']:.3f}"]
         d = r["J_diff"]
         cells.append(f"{d['mean']:+.3f} ± {d['half_width']:.3f}")
         part1 = next(v for k, v in r["H_parts"].items() if k.startswith("1"))

@@ -57,9 +57,11 @@ def measure(folder: Path) -> list[dict]:
     summaries = json.loads((folder / "summary.json").read_text())
     out = []
     for s in summaries:
-        records = Behaviour(s, *(read_table(folder / f"{kind}-{s['label']}.csv.gz") for kind in ("steps", "episodes")))
+        tables = (read_table(folder / f"{kind}-{s['label']}.csv.gz") for kind in ("steps", "episodes"))
+        records = Behaviour(s, *tables)
         out.append({"analysis": str(folder), "run": s["run"], "method": s["method"], "label": s["label"],
-                    "collision": 100 * s["collision_rate"], "collision_waiting": 100 * s["collision_while_waiting_rate"],
+                    "collision": 100 * s["collision_rate"],
+                    "collision_waiting": 100 * s["collision_while_waiting_rate"],
                     "timeout": 100 * s["timeout_rate"], **shares(records, refuge_map(s["run"]))})
     return out
 
@@ -71,8 +73,8 @@ def page(results: list[dict], command: str) -> str:
              f"Made by `{command}` ({machine()}, {today()}) from `rtmr analyze` records (Table 3's evaluation as each"
              " analysis ran it). *Out of the way*: an agent position no robot can ever touch"
              " (`rtmr.envs.warehouse.layout.out_of_the_way`: more than 3 units, Chebyshev, from every lane; the open"
-             " floor, `robot_routes=floor`, has none, so its runs read 0 % by construction). Read in [README.md](README.md),"
-             " \"The lane probe\" (a measurement made after that probe, not a rule's).",
+             " floor, `robot_routes=floor`, has none, so its runs read 0 % by construction). Read in"
+             " [README.md](README.md), \"The lane probe\" (a measurement made after that probe, not a rule's).",
              "",
              "| run | method | collisions (while waiting) | time-outs | requests out of the way | waiting steps out of"
              " the way | all steps out of the way | time-outs' last 50 steps out of the way |",
@@ -92,7 +94,8 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     results = [r for folder in args.analyses for r in measure(Path(folder))]
     out = Path(args.out or HERE / "refuges.md")
-    command = "python docs/results/worlds/refuges.py " + " ".join(args.analyses) + (f" --out {args.out}" if args.out else "")
+    command = "python docs/results/worlds/refuges.py " + " ".join(args.analyses)
+    command += f" --out {args.out}" if args.out else ""
     out.write_text(page(results, command))
     out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
     print(out.read_text())
