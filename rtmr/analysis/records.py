@@ -382,6 +382,7 @@ SUMMARY_COLUMNS = (
     ("timeout_last_request_t", "time-outs: last request at t (median)", "{:.0f}"),
     ("timeout_span", "time-outs: last 50 steps' span, units (median)", "{:.0f}"),
     ("timeout_plan_age", "time-outs: plan age at the end (median)", "{:.0f}"),
+    ("timeout_goal_moved", "time-outs: goal moved since the plan's request, at the end (median)", "{:.0f}"),
     ("timeout_p_request", "time-outs: last 50 steps' mean P(request)", "{:.3f}"),
 )
 
@@ -445,17 +446,18 @@ def _timeout_search(records: Behaviour) -> tuple[float, float]:
     return float(seen[timed_out].mean()), float(np.median(asked)) if asked.size else float("nan")
 
 
-def _timeout_pacing(records: Behaviour) -> tuple[float, float, float]:
+def _timeout_pacing(records: Behaviour) -> tuple[float, float, float, float]:
     """Of the episodes that timed out: the median span of the agent's positions over its last 50
-    steps (the larger of the x and y ranges, world units), the median plan age on its last step, and
-    the mean P(request) over those steps; NaN where nothing timed out. An agent that moves on most
+    steps (the larger of the x and y ranges, world units), the median plan age and the median
+    distance the goal has moved since the plan's request (units; over those with a plan) on its last
+    step, and the mean P(request) over those steps; NaN where nothing timed out. An agent that moves on most
     of those steps yet spans a few units paces; with an old plan and a small P(request), at the end
     of a used-up plan that a deterministic policy never asks to replace."""
     s, ep = records.steps, records.episodes
     rows = last_steps(records)
     timed_out = ep["outcome"] == "timeout"
     if not (rows.any() and timed_out.any()):
-        return float("nan"), float("nan"), float("nan")
+        return float("nan"), float("nan"), float("nan"), float("nan")
     episode = s["episode"][rows].astype(np.int64)
     spans = []
     for axis in ("agent_x", "agent_y"):
@@ -465,8 +467,11 @@ def _timeout_pacing(records: Behaviour) -> tuple[float, float, float]:
         np.minimum.at(lo, episode, s[axis][rows].astype(float))
         spans.append(hi - lo)
     span = np.maximum(*spans)[timed_out]
-    age = s["plan_age"][np.cumsum(ep["length"]) - 1][timed_out].astype(float)  # rows: episodes in order
-    return float(np.median(span)), float(np.median(age)), float(np.mean(s["p_request"][rows]))
+    end = np.cumsum(ep["length"]) - 1  # each episode's last row (rows: episodes in order)
+    age = s["plan_age"][end][timed_out].astype(float)
+    moved = s["goal_moved"][end][timed_out].astype(float)
+    moved = float(np.nanmedian(moved)) if not np.all(np.isnan(moved)) else float("nan")
+    return float(np.median(span)), float(np.median(age)), moved, float(np.mean(s["p_request"][rows]))
 
 
 def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
@@ -495,7 +500,7 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         still = unmoved[keep]
         stay = s["control"][keep] == STAY
     goal_seen, last_request = _timeout_search(records)
-    span, age, p_request = _timeout_pacing(records)
+    span, age, goal_moved, p_request = _timeout_pacing(records)
     out = {
         **{k: records.meta.get(k)
            for k in ("label", "run", "env", "method", "preset", "delay", "deterministic", "episodes")},
@@ -527,6 +532,7 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         "timeout_last_request_t": last_request,
         "timeout_span": span,
         "timeout_plan_age": age,
+        "timeout_goal_moved": goal_moved,
         "timeout_p_request": p_request,
         "counters_agree": check_counters(records),
     }

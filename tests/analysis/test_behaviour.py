@@ -122,7 +122,8 @@ def test_a_timeout_that_paces_at_an_old_plans_end_shows_a_small_span_an_old_plan
     zeros = np.zeros(len(episode), np.int64)
     outcome = np.array(["timeout", "timeout", "success"])
     steps = {"episode": episode, "t": t, "wait": zeros, "request": zeros, "has_plan": zeros + 1,
-             "plan_age": plan_age, "goal_moved": np.zeros(len(episode)), "plan_blocked": np.zeros(len(episode)),
+             "plan_age": plan_age, "goal_moved": np.r_[np.full(6, 30.0), np.full(6, 4.0), np.zeros(6)],
+             "plan_blocked": np.zeros(len(episode)),
              "p_request": p_request, "policy_request": zeros, "control": zeros, "agent_x": x, "agent_y": zeros,
              "deliver": zeros, "discard": zeros, "goal_in_view": zeros, "outcome": outcome[episode]}
     episodes = {"episode": np.arange(3), "outcome": outcome, "length": np.full(3, 6), **{k: np.zeros(3) for k in (
@@ -130,12 +131,14 @@ def test_a_timeout_that_paces_at_an_old_plans_end_shows_a_small_span_an_old_plan
     summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, episodes))
     assert summary["timeout_span"] == pytest.approx(6.0)  # the median of 2 and 10
     assert summary["timeout_plan_age"] == pytest.approx(21.0)  # the median of 40 and 2
+    assert summary["timeout_goal_moved"] == pytest.approx(17.0)  # the median of 30 and 4
     assert summary["timeout_p_request"] == pytest.approx(0.03)
     assert summary["timeout_still_share"] == 0.0  # pacing is not standing still
     no_timeouts = {**episodes, "outcome": np.array(["success"] * 3)}
     summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, {**steps, "outcome": np.full(18, "success")},
                                                                 no_timeouts))
     assert np.isnan(summary["timeout_span"]) and np.isnan(summary["timeout_plan_age"])
+    assert np.isnan(summary["timeout_goal_moved"])
 
 
 def test_distance_to_a_plan_is_to_its_polyline_and_nan_without_one():
