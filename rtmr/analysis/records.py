@@ -380,6 +380,7 @@ SUMMARY_COLUMNS = (
     ("timeout_stay_share", "time-outs: last 50 steps choosing Stay", "{:.0%}"),
     ("timeout_goal_seen_share", "time-outs: goal ever in view", "{:.0%}"),
     ("timeout_last_request_t", "time-outs: last request at t (median)", "{:.0f}"),
+    ("timeout_no_request_share", "time-outs: without a request", "{:.0%}"),
     ("timeout_span", "time-outs: last 50 steps' span, units (median)", "{:.0f}"),
     ("timeout_plan_age", "time-outs: plan age at the end (median)", "{:.0f}"),
     ("timeout_goal_moved", "time-outs: goal moved since the plan's request, at the end (median)", "{:.0f}"),
@@ -431,19 +432,20 @@ def _last_wait(records: Behaviour) -> np.ndarray:
     return records.steps["wait"][np.cumsum(records.episodes["length"]) - 1]  # rows: episodes in order
 
 
-def _timeout_search(records: Behaviour) -> tuple[float, float]:
-    """Of the episodes that timed out: the share in which the goal was ever in view, and the median
-    t of their last request (episodes without one left out); NaN where nothing counts. A time-out
-    that never saw its goal and last asked early was lost, not stuck."""
+def _timeout_search(records: Behaviour) -> tuple[float, float, float]:
+    """Of the episodes that timed out: the share in which the goal was ever in view, the median t of
+    their last request (episodes without one left out) and the share without any request; NaN where
+    nothing counts. A time-out that never saw its goal and last asked early was lost, not stuck."""
     s, ep = records.steps, records.episodes
     timed_out = ep["outcome"] == "timeout"
     if not timed_out.any():
-        return float("nan"), float("nan")
+        return float("nan"), float("nan"), float("nan")
     seen = np.zeros(len(timed_out), bool)
     seen[s["episode"][s["goal_in_view"] > 0].astype(np.int64)] = True
     last = last_request_steps(records)[timed_out]
     asked = last[~np.isnan(last)]
-    return float(seen[timed_out].mean()), float(np.median(asked)) if asked.size else float("nan")
+    median = float(np.median(asked)) if asked.size else float("nan")
+    return float(seen[timed_out].mean()), median, float(np.mean(np.isnan(last)))
 
 
 def _timeout_pacing(records: Behaviour) -> tuple[float, float, float, float]:
@@ -499,7 +501,7 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         keep = timeouts & ~last
         still = unmoved[keep]
         stay = s["control"][keep] == STAY
-    goal_seen, last_request = _timeout_search(records)
+    goal_seen, last_request, no_request = _timeout_search(records)
     span, age, goal_moved, p_request = _timeout_pacing(records)
     out = {
         **{k: records.meta.get(k)
@@ -530,6 +532,7 @@ def summarise_behaviour(records: Behaviour) -> dict[str, Any]:
         "timeout_stay_share": float(stay.mean()) if stay.size else float("nan"),
         "timeout_goal_seen_share": goal_seen,
         "timeout_last_request_t": last_request,
+        "timeout_no_request_share": no_request,
         "timeout_span": span,
         "timeout_plan_age": age,
         "timeout_goal_moved": goal_moved,

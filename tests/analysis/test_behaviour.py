@@ -103,7 +103,8 @@ def test_timeouts_tell_lost_from_stuck_by_the_goal_seen_and_the_last_request():
     summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, episodes))
     assert summary["timeout_goal_seen_share"] == pytest.approx(1 / 3)
     assert summary["timeout_last_request_t"] == pytest.approx(1.5)  # the median of t = 3 and t = 0
-    assert "| 33% | 2 |" in behaviour.markdown_table([{**summary, "method": "freeze", "deterministic": True,
+    assert summary["timeout_no_request_share"] == pytest.approx(1 / 3)  # the third never asked
+    assert "| 33% | 2 | 33% |" in behaviour.markdown_table([{**summary, "method": "freeze", "deterministic": True,
                                                          "run": "r"}])
     no_timeouts = {**episodes, "outcome": np.array(["success"] * 4)}
     summary = behaviour.summarise_behaviour(behaviour.Behaviour({}, steps, no_timeouts))
