@@ -78,3 +78,16 @@ def test_reasks_only_at_given_positions_are_added_there_and_nowhere_else():
         plans[name] = evaluate(env, params, act, episodes=16, batch=16)["summary"]["plans_per_episode"]
     assert plans["nowhere"] == 0.0 and plans["anywhere"] > 0.0
     assert plans["everywhere"] == plans["anywhere"]
+
+
+def test_the_probe_page_shows_collisions_while_waiting_and_says_where_h_asked():
+    reask = load_reask()
+    rates = {"success": 60.0, "collision": 30.0, "collision_waiting": 12.5, "timeout": 10.0, "plans": 2.0, "J": 1.0}
+    result = {"options": {"view_size": 4}, "source": "results/x", "L": rates, "H": dict(rates, collision_waiting=20.0),
+              "J_diff": {"mean": 0.01, "half_width": 0.02},
+              "H_parts": {"1 Freeze collides >= 20 %": True, "4 freeze times out <= 5 %": False}}
+    anywhere = reask.page([result], 2048, "", reask.RULE)
+    assert "| 60.0 / 30.0 (12.5) / 10.0 % |" in anywhere and "| 60.0 / 30.0 (20.0) / 10.0 % |" in anywhere
+    assert "out of every robot's way" not in anywhere and "| yes | no |" in anywhere
+    refuges = reask.page([result], 2048, " --refuges", "Another rule", refuges=True)
+    assert "out of every robot's way" in refuges and '"Another rule"' in refuges and "--refuges" in refuges
