@@ -79,6 +79,7 @@ def _compare(out: str, filters: str) -> tuple[str, str]:
 
 PAGES = [
     _table("docs/results/glide/methods", GLIDE),
+    _table("docs/results/glide/paper", "--env Glide-v1 --options '{}' --preset paper"),
     _table("docs/results/quick/warehouse", "--env Warehouse-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/quick/evade", "--env Evade-v0 --options '{}' --preset quick --stochastic --episodes 512"),
     _table("docs/results/medium/warehouse", f"{V0} {MEDIUM} --seeds 0 --methods freeze,avoid,fixed-clock-20,full"),
