@@ -55,7 +55,7 @@ import numpy as np
 
 from rtmr.core.interface import STAY
 from rtmr.core.validation import ConfigError
-from rtmr.core.vector import in_chunks
+from rtmr.core.vector import in_chunks, plans_in_flight
 from rtmr.envs.gridworld.env import GridWorld
 
 OUTCOMES = ("success", "collision", "timeout")
@@ -286,8 +286,7 @@ def derive(steps: dict[str, np.ndarray], per_episode: dict[str, np.ndarray], met
            for k in ("length", "plans_requested", "plans_delivered", "plans_discarded")},
         "return": np.asarray(per_episode["return"], np.float32),
     }
-    episodes["plans_in_flight"] = (episodes["plans_requested"] - episodes["plans_delivered"]
-                                   - episodes["plans_discarded"])
+    episodes["plans_in_flight"] = plans_in_flight(episodes)
     return Behaviour(meta=meta, steps=steps, episodes=episodes)
 
 
@@ -426,10 +425,15 @@ def last_request_steps(records: Behaviour) -> np.ndarray:
     return _request_steps(records, np.maximum)
 
 
+def _last_rows(records: Behaviour) -> np.ndarray:
+    """[E] the step row of each episode's last step (rows hold the episodes in order)."""
+    return np.cumsum(records.episodes["length"]) - 1
+
+
 def _last_wait(records: Behaviour) -> np.ndarray:
     """[E] w_t on each episode's last step (> 0: it ended while a plan was in progress; for
     Freeze, while standing still by the method's rule)."""
-    return records.steps["wait"][np.cumsum(records.episodes["length"]) - 1]  # rows: episodes in order
+    return records.steps["wait"][_last_rows(records)]
 
 
 def _timeout_search(records: Behaviour) -> tuple[float, float, float]:
@@ -452,9 +456,9 @@ def _timeout_pacing(records: Behaviour) -> tuple[float, float, float, float]:
     """Of the episodes that timed out: the median span of the agent's positions over its last 50
     steps (the larger of the x and y ranges, world units), the median plan age and the median
     distance the goal has moved since the plan's request (units; over those with a plan) on its last
-    step, and the mean P(request) over those steps; NaN where nothing timed out. An agent that moves on most
-    of those steps yet spans a few units paces; with an old plan and a small P(request), at the end
-    of a used-up plan that a deterministic policy never asks to replace."""
+    step, and the mean P(request) over those steps; NaN where nothing timed out. An agent that moves
+    on most of those steps yet spans a few units paces; with an old plan and a small P(request), at
+    the end of a used-up plan that a deterministic policy never asks to replace."""
     s, ep = records.steps, records.episodes
     rows = last_steps(records)
     timed_out = ep["outcome"] == "timeout"
@@ -469,7 +473,7 @@ def _timeout_pacing(records: Behaviour) -> tuple[float, float, float, float]:
         np.minimum.at(lo, episode, s[axis][rows].astype(float))
         spans.append(hi - lo)
     span = np.maximum(*spans)[timed_out]
-    end = np.cumsum(ep["length"]) - 1  # each episode's last row (rows: episodes in order)
+    end = _last_rows(records)
     age = s["plan_age"][end][timed_out].astype(float)
     moved = s["goal_moved"][end][timed_out].astype(float)
     moved = float(np.nanmedian(moved)) if not np.all(np.isnan(moved)) else float("nan")

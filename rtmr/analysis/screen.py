@@ -139,18 +139,12 @@ def _run_jobs(worlds: list[tuple[dict[str, Any], list[str]]], env_name: str, del
     return out
 
 
-def in_flight_at_end(e: dict[str, Any]) -> np.ndarray:
-    """[E] bool: a request neither delivered nor discarded was in progress when the episode ended
-    (for Freeze: it ended standing still while waiting), from the wrapper's per-episode counters."""
-    requested, delivered, discarded = (np.asarray(e[k]) for k in ("plans_requested", "plans_delivered",
-                                                                   "plans_discarded"))
-    return (requested - delivered - discarded) > 0
-
-
 def summarise(e: dict[str, np.ndarray]) -> dict[str, float]:
     """A stand-in's metrics from its episodes' outcomes ([E] each)."""
+    from rtmr.core.vector import plans_in_flight
+
     collision = e["collision"].astype(bool)
-    waiting = in_flight_at_end(e)
+    waiting = plans_in_flight(e) > 0  # it ended while a plan was in progress
     return {
         "success": float(e["success"].mean()),
         "collision": float(collision.mean()),

@@ -201,6 +201,13 @@ SUMMARY_NAMES = {
 }
 
 
+def plans_in_flight(per_episode: dict[str, Any]) -> np.ndarray:
+    """[E] int: requests neither delivered nor discarded when each episode ended (0 or 1: for
+    Freeze, > 0 means it ended standing still while waiting), from the per-episode counters."""
+    return (np.asarray(per_episode["plans_requested"], np.int64) - np.asarray(per_episode["plans_delivered"], np.int64)
+            - np.asarray(per_episode["plans_discarded"], np.int64))
+
+
 def summary_name(metric: str) -> str:
     """``success`` -> ``success_rate``, ``plans_requested`` -> ``plans_per_episode``, other ``m`` -> ``mean_m``."""
     return SUMMARY_NAMES.get(metric, f"mean_{metric}")

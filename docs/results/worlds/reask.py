@@ -90,10 +90,10 @@ def trained_r_e(results: list[dict]) -> str:
 def rates(result: dict) -> dict[str, float]:
     """An ``evaluate`` result's rates (%), plans and J, with the collisions while a plan was in
     progress (for Freeze: hit standing still while waiting)."""
-    from rtmr.analysis.screen import in_flight_at_end
+    from rtmr.core.vector import plans_in_flight
 
     summary, episodes = result["summary"], result["episodes"]
-    waiting = np.asarray(episodes["collision"], bool) & in_flight_at_end(episodes)
+    waiting = np.asarray(episodes["collision"], bool) & (plans_in_flight(episodes) > 0)
     return {"success": 100 * summary["success_rate"], "collision": 100 * summary["collision_rate"],
             "collision_waiting": 100 * float(waiting.mean()), "timeout": 100 * summary["timeout_rate"],
             "plans": summary["plans_per_episode"], "J": summary["mean_discounted_return"]}
@@ -157,14 +157,11 @@ def reasking(learned, env, refuges: bool):
     """H: ``learned`` with the Freeze stand-in's re-ask added, anywhere or (``refuges``) only out of
     every robot's way (``rtmr.envs.warehouse.layout.out_of_the_way``, a Warehouse world's)."""
     from rtmr.agents.standins import with_reasks
-    from rtmr.envs.warehouse import layout
+    from rtmr.results.scripts import load_script
 
     if not refuges:
         return with_reasks(learned, env)
-    floor = getattr(env.env, "floor", None)
-    if floor is None:
-        raise SystemExit("--refuges needs a Warehouse world (its floor says where the robots cannot reach)")
-    return with_reasks(learned, env, only_at=layout.out_of_the_way(floor))
+    return with_reasks(learned, env, only_at=load_script(HERE / "refuges.py", "worlds_refuges").refuges_of(env))
 
 
 def probe_rewards(run: Path, episodes: int, refuges: bool = False) -> dict:

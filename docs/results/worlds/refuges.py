@@ -24,17 +24,23 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 
-def refuge_map(run: str) -> np.ndarray:
-    """[H + 1, W + 1] bool out-of-the-way agent centres of the Warehouse world ``run`` trained on."""
-    from rtmr.core.validation import ConfigError
+def refuges_of(env) -> np.ndarray:
+    """[H + 1, W + 1] bool out-of-the-way agent centres of the real-time ``env``'s Warehouse world
+    (``layout.out_of_the_way``); SystemExit for a world without a floor."""
     from rtmr.envs.warehouse import layout
-    from rtmr.train.policy import load_config, make_env
 
-    env, _ = make_env(load_config(run))
     floor = getattr(env.env, "floor", None)
     if floor is None:
-        raise ConfigError(f"{run} was not trained on a Warehouse world (its environment has no floor)")
+        raise SystemExit(f"{type(env.env).__name__} is not a Warehouse world: it has no floor to say where the"
+                         " robots cannot reach")
     return layout.out_of_the_way(floor)
+
+
+def refuge_map(run: str) -> np.ndarray:
+    """``refuges_of`` the world the run folder ``run`` trained on."""
+    from rtmr.train.policy import load_config, make_env
+
+    return refuges_of(make_env(load_config(run))[0])
 
 
 def shares(records, refuge: np.ndarray) -> dict[str, float]:
