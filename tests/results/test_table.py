@@ -107,5 +107,5 @@ def test_the_published_table_passes_the_schema_and_is_what_the_migration_writes(
     root = pathlib.Path(__file__).resolve().parents[2]
     published = table.read(root / "docs" / "results" / "runs.csv")
     assert len(published) > 200 and set(published["machine"]) == {
-        "Intel (Sapphire Rapids class), 2 cores", "AMD EPYC, 2 cores"}
+        "Intel (Sapphire Rapids class), 2 cores", "AMD EPYC, 2 cores", "AMD EPYC (family 26 model 2, AVX-512), 2 cores"}
     assert table.to_csv(published) == (root / "docs" / "results" / "runs.csv").read_text()
