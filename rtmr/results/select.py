@@ -226,21 +226,22 @@ def machines(df: pd.DataFrame) -> str:
     """The machines of some rows, for a footer: ``AMD EPYC, 2 cores``, or by seed where each seed
     ran on one machine (``A (seeds 0,1,2); B (seeds 3)``), else by method and seed (``A (freeze 0);
     B (avoid 0; fixed-clock-20 0)``); the machine of the lowest seed first, then the one listed first."""
-    from rtmr.train.methods import method_order
-
     by = df.groupby("machine", sort=True)["seed"].apply(lambda s: sorted(set(s)))
     if len(by) == 1:
         return str(by.index[0])
-    first_row = {m: i for i, m in reversed(list(enumerate(df["machine"])))}
-    order = sorted(by.index, key=lambda m: (by[m][0], first_row[m]))  # lowest seed, then first listed
+    listed = list(dict.fromkeys(df["machine"]))
+    order = sorted(by.index, key=lambda m: (by[m][0], listed.index(m)))  # lowest seed, then first listed
     if df.groupby("seed")["machine"].nunique().max() == 1:
         return "; ".join(f"{m} (seeds {','.join(map(str, by[m]))})" for m in order)
-    parts = []
-    for m in order:
-        rows = df[df["machine"] == m]
-        seeds = rows.groupby("method")["seed"].apply(lambda s: ",".join(map(str, sorted(set(s)))))
-        parts.append(f"{m} ({'; '.join(f'{k} {seeds[k]}' for k in method_order(list(seeds.index)))})")
-    return "; ".join(parts)
+    return "; ".join(f"{m} ({seeds_by_method(df[df['machine'] == m])})" for m in order)
+
+
+def seeds_by_method(df: pd.DataFrame) -> str:
+    """The seeds of some rows per method, in the tables' method order: ``freeze 0,1,2; full 0``."""
+    from rtmr.train.methods import method_order
+
+    seeds = df.groupby("method")["seed"].apply(lambda s: ",".join(map(str, sorted(set(s)))))
+    return "; ".join(f"{m} {seeds[m]}" for m in method_order(list(seeds.index)))
 
 
 def write_folder(folder: str | os.PathLike) -> pd.DataFrame:

@@ -24,12 +24,10 @@ def footer(rows: pd.DataFrame, note: str = "", sources: tuple[str, ...] = ()) ->
     """What a table is over, in one paragraph: the configuration, the seeds, the evaluation, the
     machines and the sources."""
     from rtmr.results.report import PAPER_COLUMNS_NOTE
-    from rtmr.results.select import machines
-    from rtmr.train.methods import method_order
+    from rtmr.results.select import machines, seeds_by_method
 
     c = rows.iloc[0]
-    per_method = rows.groupby("method")["seed"].apply(lambda s: ",".join(map(str, sorted(s))))
-    seeds = "; ".join(f"{m} {per_method[m]}" for m in method_order(list(per_method.index)))
+    seeds = seeds_by_method(rows)
     options = "" if c["options"] == "{}" else f" with {c['options']}"
     training = "" if c["training"] == "{}" else f" with {c['training']}"
     text = (f"{note} " if note else "") + (

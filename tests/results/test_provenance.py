@@ -27,7 +27,6 @@ def test_an_arm_cpu_and_an_unreadable_cpuinfo_still_get_a_name():
     assert cpu_label("", 2, "x86_64") == "x86_64, 2 cores"
 
 
-
 def test_a_footer_names_each_machines_seeds_or_where_one_seed_spans_two_its_methods():
     import pandas as pd
 
