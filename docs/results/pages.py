@@ -59,6 +59,10 @@ LANE_WORLDS = {
     "l3": '{"obstacle_clearance": 8, "start_distance": 96, "view_size": 4}',
     "l4": '{"obstacle_clearance": 8, "view_size": 4}',
 }
+#: The machine label of the rows measured on today's CPU (docs/results/README.md, "Machines").
+ZEN5 = "AMD EPYC (family 26 model 2, AVX-512), 2 cores"
+#: The evaluation files (per-episode outcomes, with each run's config.json) of L1's `full` and Freeze on the Zen 5.
+L1_EPISODES = "docs/results/worlds/l1-full/episodes"
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
 GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
@@ -73,8 +77,9 @@ def _table(out: str, filters: str) -> tuple[str, str]:
     return f"{out}/table.md", f"rtmr table {RUNS} --out {out} {filters}"
 
 
-def _compare(out: str, filters: str) -> tuple[str, str]:
-    return out, f"rtmr compare {RUNS} --out {out} --no-echo {filters}"
+def _compare(out: str, filters: str, sources: tuple[str, ...] = ()) -> tuple[str, str]:
+    """A paired comparison's page; ``sources`` are folders beside the table (kept per-episode outcomes)."""
+    return out, f"rtmr compare {' '.join((RUNS, *sources))} --out {out} --no-echo {filters}"
 
 
 PAGES = [
@@ -149,6 +154,10 @@ PAGES = [
     # then the lane worlds
     *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{options}' --preset paper")
       for world, options in {**AISLE_WORLDS, **LANE_WORLDS}.items()),
+    # `full` on L1 beside a Freeze trained again on the Zen 5 (worlds/README.md, "`full` on L1"): paired by episode
+    _compare("docs/results/worlds/l1-full/full_against_freeze_by_episode.md",
+             f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods freeze,full --against freeze "
+             f"--by episode --machine '{ZEN5}'", sources=(L1_EPISODES,)),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
