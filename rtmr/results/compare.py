@@ -65,6 +65,34 @@ def _identity_of(path: Path, body: dict) -> dict[str, str]:
             "training": options_text(body.get("training", {})), "method": body["method"]}
 
 
+def outcomes_only(path: Path) -> bool:
+    """Whether ``path`` is a folder of evaluation files without their runs (no ``config.json``):
+    published per-episode outcomes such as ``docs/results/medium/v2/episodes``, whose rows are in a
+    results table."""
+    return path.is_dir() and not any(path.glob("**/config.json")) and any(path.glob("**/evaluation_*.json"))
+
+
+def row_sources(paths: list[Path], by: str, flag: str) -> list[Path]:
+    """The sources to read results rows from. With ``by="episode"`` a folder of evaluation files
+    alone (``outcomes_only``) gives per-episode outcomes, not rows, so it is left out here; the rows
+    must come from a table beside it.
+
+    Raises:
+        ConfigError: every source is such a folder, or one is given for ``by="seed"``.
+    """
+    bare = [p for p in paths if outcomes_only(p)]
+    if bare and by != "episode":
+        raise ConfigError(f"{flag}={str(bare[0])!r} is not allowed with by={by!r}: it holds evaluation files "
+                          "without their runs' config.json, which give per-episode outcomes only; use --by episode "
+                          "with the runs.csv that holds their rows beside it")
+    rest = [p for p in paths if p not in bare]
+    if not rest:
+        raise ConfigError(f"{flag}={', '.join(map(str, paths))!r} is not allowed: evaluation files without their "
+                          "runs' config.json give per-episode outcomes only; name the runs.csv that holds their rows "
+                          "beside them")
+    return rest
+
+
 def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[int, dict]]:
     """{method: {seed: {compared metric: [value per evaluation episode]}}} of the runs behind
     ``rows`` (one configuration), read from the evaluation files in the folder sources.
@@ -163,8 +191,8 @@ def compare(
     changes = parse_vs(vs)
     paths = [Path(s) for s in sources]
     other_paths = [Path(s) for s in other] or paths
-    df = load(paths)
-    other_df = df if not other else load(other_paths, "other")
+    df = load(row_sources(paths, by, "sources"))
+    other_df = df if not other else load(row_sources(other_paths, by, "other"), "other")
     where = ", ".join(sources)
     base_rows = one(df, base_sel, where)
     other_sel = base_sel

@@ -185,3 +185,29 @@ def test_episode_pairing_needs_per_episode_outcomes_from_folders(tmp_path):
                                                  results_row("freeze", 0, 0.5, preset="smoke")])
     got = dict(compare((str(rows), str(out)), against="full", episodes=16, by="episode", echo=False))
     assert got["freeze"][0].pairs == 16 and got["freeze"][0].difference == 0.0
+
+
+def test_a_folder_of_evaluation_files_alone_pairs_episodes_with_the_rows_of_a_table_beside_it(tmp_path):
+    """Published per-episode outcomes without their runs (docs/results/medium/v2/episodes): the
+    rows come from the table, the outcomes from the folder."""
+    import shutil
+
+    out = tmp_path / "r"
+    write_eval(out, "fixed-clock-20", 0, 12 / 16, 0.0, plans=3.0)
+    write_eval(out, "full", 0, 8 / 16, 2 / 16, plans=2.0)
+    table = tmp_path / "runs.csv"
+    from rtmr.results.study import publish
+
+    assert publish([str(out)], runs=str(table)) == 2
+    episodes = tmp_path / "episodes"
+    shutil.copytree(out, episodes)
+    for config in episodes.glob("**/config.json"):
+        config.unlink()
+    got = dict(compare((str(table), str(episodes)), against="fixed-clock-20", episodes=16, by="episode", echo=False))
+    want = dict(compare((str(out),), against="fixed-clock-20", episodes=16, by="episode", echo=False))
+    assert got["full"][0].difference == want["full"][0].difference == pytest.approx(-25.0)
+    assert got["full"][0].pairs == 16
+    with pytest.raises(ConfigError, match="per-episode outcomes only; use --by episode"):
+        compare((str(table), str(episodes)), against="fixed-clock-20", episodes=16)
+    with pytest.raises(ConfigError, match="name the runs.csv that holds their rows"):
+        compare((str(episodes),), against="fixed-clock-20", episodes=16, by="episode")
