@@ -110,6 +110,7 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
     config = rows.iloc[0]
     wanted = {key for key, _, _ in COMPARED}
     methods = set(rows["method"])
+    selected = {(str(m), int(k)) for m, k in zip(rows["method"], rows["seed"])}  # the selection's seeds
     out: dict[str, dict[int, dict]] = {}
     for source in folders:
         for path in sorted(source.glob("**/evaluation_*.json")):
@@ -120,6 +121,8 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
             if any(run[k] != config[k] for k in ONE) or method not in methods:
                 continue
             for entry in body["seeds"]:
+                if (method, int(entry["seed"])) not in selected:
+                    continue
                 logs = {summary_name(k): v for k, v in entry.get("episodes", {}).items() if summary_name(k) in wanted}
                 if set(logs) != wanted:
                     raise ConfigError(f"by='episode' is not allowed for {path}: it holds no per-episode outcomes "

@@ -211,3 +211,16 @@ def test_a_folder_of_evaluation_files_alone_pairs_episodes_with_the_rows_of_a_ta
         compare((str(table), str(episodes)), against="fixed-clock-20", episodes=16)
     with pytest.raises(ConfigError, match="name the runs.csv that holds their rows"):
         compare((str(episodes),), against="fixed-clock-20", episodes=16, by="episode")
+
+
+def test_episode_pairing_keeps_to_the_selected_seeds(tmp_path):
+    out = tmp_path / "r"
+    for seed, (a, b) in enumerate(((12 / 16, 8 / 16), (8 / 16, 8 / 16))):
+        write_eval(out, "fixed-clock-20", seed, a, 0.0)
+        write_eval(out, "full", seed, b, 0.0)
+    both = dict(compare((str(out),), against="fixed-clock-20", episodes=16, by="episode", echo=False))["full"][0]
+    assert both.seeds == (0, 1) and both.pairs == 32 and both.difference == pytest.approx(-12.5)
+    for seed, want in ((0, -25.0), (1, 0.0)):
+        one = dict(compare((str(out),), against="fixed-clock-20", episodes=16, by="episode", seeds=(str(seed),),
+                           echo=False))["full"][0]
+        assert one.seeds == (seed,) and one.pairs == 16 and one.difference == pytest.approx(want)
