@@ -155,9 +155,10 @@ PAGES = [
     *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{options}' --preset paper")
       for world, options in {**AISLE_WORLDS, **LANE_WORLDS}.items()),
     # `full` on L1 beside a Freeze trained again on the Zen 5 (worlds/README.md, "`full` on L1"): paired by episode
-    _compare("docs/results/worlds/l1-full/full_against_freeze_by_episode.md",
-             f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods freeze,full --against freeze "
-             f"--by episode --machine '{ZEN5}'", sources=(L1_EPISODES,)),
+    *(_compare(f"docs/results/worlds/l1-full/full_against_freeze{suffix}_by_episode.md",
+               f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods freeze,full "
+               f"--against freeze --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
+      for seed, suffix in ((0, ""), (1, "_seed1"))),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
