@@ -159,6 +159,9 @@ PAGES = [
                f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods freeze,full "
                f"--against freeze --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
       for seed, suffix in ((0, ""), (1, "_seed1"))),
+    _compare("docs/results/worlds/l1-full/full_against_fixed-clock-20_by_episode.md",
+             f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods fixed-clock-20,full "
+             f"--against fixed-clock-20 --seeds 0 --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,)),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
