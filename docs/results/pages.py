@@ -154,14 +154,12 @@ PAGES = [
     # then the lane worlds
     *(_table(f"docs/results/worlds/{world}-R/paper", f"--env Warehouse-v1 --options '{options}' --preset paper")
       for world, options in {**AISLE_WORLDS, **LANE_WORLDS}.items()),
-    # `full` on L1 beside a Freeze trained again on the Zen 5 (worlds/README.md, "`full` on L1"): paired by episode
-    *(_compare(f"docs/results/worlds/l1-full/full_against_freeze{suffix}_by_episode.md",
-               f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods freeze,full "
-               f"--against freeze --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
-      for seed, suffix in ((0, ""), (1, "_seed1"))),
-    _compare("docs/results/worlds/l1-full/full_against_fixed-clock-20_by_episode.md",
-             f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods fixed-clock-20,full "
-             f"--against fixed-clock-20 --seeds 0 --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,)),
+    # `full` on L1 beside baselines trained again on the Zen 5 (worlds/README.md, "`full` on L1"): one seed's
+    # episodes a page
+    *(_compare(f"docs/results/worlds/l1-full/full_against_{m}{suffix}_by_episode.md",
+               f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods {m},full "
+               f"--against {m} --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
+      for m, seed, suffix in (("freeze", 0, ""), ("freeze", 1, "_seed1"), ("fixed-clock-20", 0, ""))),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
