@@ -110,7 +110,9 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
     config = rows.iloc[0]
     wanted = {key for key, _, _ in COMPARED}
     methods = set(rows["method"])
-    selected = {(str(m), int(k)) for m, k in zip(rows["method"], rows["seed"])}  # the selection's seeds
+    # the selection's (method, seed) with its row's machine (one row each: ``select.earliest``); a
+    # file of the same seed from another machine is another run
+    selected = {(str(m), int(k)): str(h) for m, k, h in zip(rows["method"], rows["seed"], rows["machine"])}
     out: dict[str, dict[int, dict]] = {}
     for source in folders:
         for path in sorted(source.glob("**/evaluation_*.json")):
@@ -121,7 +123,9 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
             if any(run[k] != config[k] for k in ONE) or method not in methods:
                 continue
             for entry in body["seeds"]:
-                if (method, int(entry["seed"])) not in selected:
+                key = (method, int(entry["seed"]))
+                # a file that names no machine (written before files did) is taken as its row's
+                if key not in selected or body.get("machine", selected[key]) != selected[key]:
                     continue
                 logs = {summary_name(k): v for k, v in entry.get("episodes", {}).items() if summary_name(k) in wanted}
                 if set(logs) != wanted:

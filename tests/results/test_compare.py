@@ -224,3 +224,20 @@ def test_episode_pairing_keeps_to_the_selected_seeds(tmp_path):
         one = dict(compare((str(out),), against="fixed-clock-20", episodes=16, by="episode", seeds=(str(seed),),
                            echo=False))["full"][0]
         assert one.seeds == (seed,) and one.pairs == 16 and one.difference == pytest.approx(want)
+
+
+def test_episode_pairing_takes_the_same_machine_as_the_rows(tmp_path):
+    """The same run trained again on another machine is another row for its (method, seed); the
+    selection keeps one (the earliest published, or the one --machine names), and pairing by
+    episode reads that machine's evaluation file, not whichever file came last."""
+    old, new = tmp_path / "old", tmp_path / "new"
+    write_eval(old, "freeze", 0, 4 / 16, 0.0, machine="Old CPU, 2 cores")  # 4 of 16 succeed there
+    write_eval(old, "full", 0, 12 / 16, 0.0, machine="Old CPU, 2 cores")
+    write_eval(new, "freeze", 0, 12 / 16, 0.0, machine="New CPU, 2 cores")
+    write_eval(new, "full", 0, 12 / 16, 0.0, machine="New CPU, 2 cores")
+    sources = (str(old), str(new))
+    for machine, want in ((None, 50.0), ("Old CPU, 2 cores", 50.0), ("New CPU, 2 cores", 0.0)):
+        for by in ("seed", "episode"):
+            got = dict(compare(sources, against="full", episodes=16, by=by, machine=machine,
+                               echo=False))["freeze"][0]
+            assert got.difference == pytest.approx(-want), (machine, by)
