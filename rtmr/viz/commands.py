@@ -93,6 +93,7 @@ def curves(
     labels: tuple[str, ...] = (),
     metric: str = "success_rate",
     title: str | None = None,
+    start: int = 0,
 ) -> None:
     """Learning curves of run folders, from their in-training evaluations (also of runs still training).
 
@@ -102,7 +103,9 @@ def curves(
         labels: one legend label per run (default: each folder's name).
         metric: an evaluation metric: success_rate, collision_rate, timeout_rate, plans_per_episode, ...
         title: the figure's title.
+        start: leave out the evaluations before this step (``--start 1``: all but the untrained
+            policy's, whose tens to hundreds of plans an episode flatten a plans curve).
     """
     from rtmr.viz.plots import plot_runs
 
-    print(plot_runs(runs, out, labels or None, metric, title))
+    print(plot_runs(runs, out, labels or None, metric, title, start))

@@ -190,16 +190,20 @@ def plot_learning_curves(
 
 
 def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str] | None = None,
-              metric: str = "success_rate", title: str | None = None) -> Path:
+              metric: str = "success_rate", title: str | None = None, start: int = 0) -> Path:
     """Learning curves of run folders: each run's in-training evaluations of ``metric`` (``eval/<metric>``
     in ``metrics.jsonl``, e.g. ``success_rate``, ``plans_per_episode``), a band over its seeds, with
     its curriculum's stage boundaries. A run still training shows what it has recorded so far.
+    ``start`` leaves out the evaluations before that step (an untrained policy's tens to hundreds of
+    plans an episode flatten a plans curve at step 0).
 
-        rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode]
+        rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode] [--start 1]
     """
     from rtmr.core.validation import ConfigError
     from rtmr.train.records import read_records
 
+    if start < 0:
+        raise ConfigError(f"start={start!r} is not allowed: it must be a step count, 0 or more")
     missing = [str(r) for r in runs if not Path(r).is_dir()]
     if missing:
         raise ConfigError(f"runs={missing!r} is not allowed: no such run folder")
@@ -213,13 +217,14 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
         boundaries |= {r["step"] for r in records if r.get("kind") == "stage" and r.get("event") == "start" and r["step"] > 0}
         for seed in sorted({r["seed"] for r in records if r.get("kind") == "eval"}):
             by_step = {r["step"]: r[f"eval/{metric}"] for r in records
-                       if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r}
+                       if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r
+                       and r["step"] >= start}
             steps = sorted(by_step)
             if steps:
                 curves.setdefault(label, []).append((steps, [by_step[s] for s in steps]))
     if not curves:
         raise ConfigError(f"runs={[str(r) for r in runs]!r} is not allowed: they hold no in-training evaluation of "
-                          f"{metric!r} (metrics.jsonl, kind \"eval\")")
+                          f"{metric!r}" + (f" from step {start} on" if start else "") + ' (metrics.jsonl, kind "eval")')
     plot_learning_curves(curves, str(out), title or "learning curves (band: min–max over seeds)",
                          ylabel=f"{metric} (evaluated at each stage's δ)", stage_boundaries=sorted(boundaries))
     return Path(out)

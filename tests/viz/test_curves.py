@@ -34,12 +34,19 @@ def test_curves_of_runs_with_several_seeds_and_of_a_run_still_training(tmp_path,
     assert drawn["curves"]["A"] == [([0, 100, 200], [0.2, 1.0, 1.8]), ([0, 100, 200], [0.4, 0.8, 1.6])]
     assert drawn["curves"]["B"] == [([0, 100], [0.0, 0.6])]
     assert drawn["boundaries"] == [200] and drawn["ylabel"].startswith("plans_per_episode")
+    plot_runs([tmp_path / "a", tmp_path / "b"], tmp_path / "d.png", labels=["A", "B"], start=100)
+    assert drawn["curves"]["A"] == [([100, 200], [0.5, 0.9]), ([100, 200], [0.4, 0.8])]  # step 0 left out
+    assert drawn["curves"]["B"] == [([100], [0.3])]
 
 
 def test_a_metric_no_run_recorded_is_refused_by_name(tmp_path):
     write_records(tmp_path / "a", [0], [[0.1]])
     with pytest.raises(ConfigError, match="'mean_length'"):
         plot_runs([tmp_path / "a"], tmp_path / "c.png", metric="mean_length")
+    with pytest.raises(ConfigError, match="'success_rate' from step 1 on"):
+        plot_runs([tmp_path / "a"], tmp_path / "c.png", start=1)  # its only evaluation is at step 0
+    with pytest.raises(ConfigError, match="start=-1 is not allowed"):
+        plot_runs([tmp_path / "a"], tmp_path / "c.png", start=-1)
     with pytest.raises(ConfigError, match="one label per run"):
         plot_runs([tmp_path / "a"], tmp_path / "c.png", labels=["A", "B"])
     with pytest.raises(ConfigError, match="no such run folder"):
