@@ -125,7 +125,7 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
             for entry in body["seeds"]:
                 key = (method, int(entry["seed"]))
                 # a file that names no machine (written before files did) is taken as its row's
-                if key not in selected or body.get("machine", selected[key]) != selected[key]:
+                if key not in selected or (body.get("machine") or selected[key]) != selected[key]:
                     continue
                 logs = {summary_name(k): v for k, v in entry.get("episodes", {}).items() if summary_name(k) in wanted}
                 if set(logs) != wanted:
