@@ -241,3 +241,11 @@ def test_episode_pairing_takes_the_same_machine_as_the_rows(tmp_path):
             got = dict(compare(sources, against="full", episodes=16, by=by, machine=machine,
                                echo=False))["freeze"][0]
             assert got.difference == pytest.approx(-want), (machine, by)
+
+
+def test_episode_pairing_reads_files_that_name_no_machine(tmp_path):
+    out = tmp_path / "r"
+    write_eval(out, "freeze", 0, 4 / 16, 0.0, machine=None)  # its row's machine is "unknown"
+    write_eval(out, "full", 0, 12 / 16, 0.0, machine=None)
+    got = dict(compare((str(out),), against="full", episodes=16, by="episode", echo=False))["freeze"][0]
+    assert got.pairs == 16 and got.difference == pytest.approx(-50.0)
