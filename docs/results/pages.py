@@ -161,7 +161,7 @@ PAGES = [
                f"--against {m} --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
       for m, seed, suffix in (("freeze", 0, ""), ("freeze", 1, "_seed1"), ("freeze", 2, "_seed2"), ("fixed-clock-20", 0, ""),
                                ("fixed-clock-20", 1, "_seed1"), ("fixed-clock-20", 2, "_seed2"),
-                               ("avoid", 0, ""))),
+                               ("avoid", 0, ""), ("avoid", 1, "_seed1"))),
     # ... and over its seeds on that machine: the study's table, each baseline against `full` paired by seed
     _table("docs/results/worlds/l1-full", f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper "
            f"--machine '{ZEN5}'"),
