@@ -109,7 +109,6 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
                           "outcomes; give the folders of the trained runs (or of their evaluation files)")
     config = rows.iloc[0]
     wanted = {key for key, _, _ in COMPARED}
-    methods = set(rows["method"])
     # the selection's (method, seed) with its row's machine (one row each: ``select.earliest``); a
     # file of the same seed from another machine is another run
     selected = {(str(m), int(k)): str(h) for m, k, h in zip(rows["method"], rows["seed"], rows["machine"])}
@@ -120,7 +119,7 @@ def episode_outcomes(sources: list[Path], rows: pd.DataFrame) -> dict[str, dict[
             run = {**_identity_of(path, body), "delay": canonical_delay(body["delay"]),
                    "episodes": int(body["episodes"]), "deterministic": bool(body["deterministic"])}
             method = run["method"]
-            if any(run[k] != config[k] for k in ONE) or method not in methods:
+            if any(run[k] != config[k] for k in ONE):
                 continue
             for entry in body["seeds"]:
                 key = (method, int(entry["seed"]))

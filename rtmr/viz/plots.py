@@ -199,11 +199,10 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
 
         rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode] [--start 1]
     """
-    from rtmr.core.validation import ConfigError
+    from rtmr.core.validation import ConfigError, check_int
     from rtmr.train.records import read_records
 
-    if start < 0:
-        raise ConfigError(f"start={start!r} is not allowed: it must be a step count, 0 or more")
+    check_int("start", start, 0)
     missing = [str(r) for r in runs if not Path(r).is_dir()]
     if missing:
         raise ConfigError(f"runs={missing!r} is not allowed: no such run folder")
