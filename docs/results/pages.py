@@ -156,12 +156,10 @@ PAGES = [
       for world, options in {**AISLE_WORLDS, **LANE_WORLDS}.items()),
     # `full` on L1 beside baselines trained again on the Zen 5 (worlds/README.md, "`full` on L1"): one seed's
     # episodes a page
-    *(_compare(f"docs/results/worlds/l1-full/full_against_{m}{suffix}_by_episode.md",
+    *(_compare(f"docs/results/worlds/l1-full/full_against_{m}{f'_seed{seed}' if seed else ''}_by_episode.md",
                f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods {m},full "
                f"--against {m} --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
-      for m, seed, suffix in (("freeze", 0, ""), ("freeze", 1, "_seed1"), ("freeze", 2, "_seed2"), ("fixed-clock-20", 0, ""),
-                               ("fixed-clock-20", 1, "_seed1"), ("fixed-clock-20", 2, "_seed2"),
-                               ("avoid", 0, ""), ("avoid", 1, "_seed1"))),
+      for m, seeds in (("freeze", range(3)), ("fixed-clock-20", range(3)), ("avoid", range(2))) for seed in seeds),
     # ... and over its seeds on that machine: the study's table, each baseline against `full` paired by seed
     _table("docs/results/worlds/l1-full", f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper "
            f"--machine '{ZEN5}'"),
