@@ -53,18 +53,14 @@ def _measured_sps(out: Path) -> float | None:
 
 def curves_of(out: Path, env: str, methods: list[str], seeds: list[int]) -> dict[str, list[tuple[list[int], list[float]]]]:
     """{method: [(steps, success) per seed]} of the in-training evaluations of ``env``'s runs."""
-    from rtmr.train.records import read_records
+    from rtmr.train.records import eval_curve, read_records
 
     curves: dict[str, list[tuple[list[int], list[float]]]] = {}
     for method in methods:
         for seed in seeds:
-            folder = RunSpec(env, method, seed).folder(out)
-            # A stage's closing and the next stage's opening evaluation share a step: keep the later.
-            by_step = {r["step"]: r["eval/success_rate"] for r in read_records(folder)
-                       if r.get("kind") == "eval" and "eval/success_rate" in r}
-            if by_step:
-                steps = sorted(by_step)
-                curves.setdefault(method, []).append((steps, [by_step[s] for s in steps]))
+            steps, values = eval_curve(read_records(RunSpec(env, method, seed).folder(out)), "success_rate", seed)
+            if steps:
+                curves.setdefault(method, []).append((steps, values))
     return curves
 
 

@@ -45,6 +45,18 @@ def read_records(run_dir: Path) -> list[dict[str, Any]]:
     return out
 
 
+def eval_curve(records: list[dict[str, Any]], metric: str, seed: int, start: int = 0) -> tuple[list[int], list[float]]:
+    """A seed's in-training evaluations of ``eval/<metric>``: (steps, values), in order of stage and step,
+    leaving out those before step ``start``.
+
+    A stage's closing evaluation and the next stage's opening one share a step (the same policy at the old
+    and the new δ): both are kept, the closing one first, so the step repeats and a curve shows the jump.
+    """
+    points = sorted((r.get("stage", 0), r["step"], r[f"eval/{metric}"]) for r in records
+                    if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r and r["step"] >= start)
+    return [step for _, step, _ in points], [value for _, _, value in points]
+
+
 class Records:
     """Appends records to the run folder's files."""
 

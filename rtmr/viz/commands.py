@@ -98,7 +98,8 @@ def curves(
     """Learning curves of run folders, from their in-training evaluations (also of runs still training).
 
     Args:
-        runs: run folders (``rtmr train --out``, or ``OUT/<env>/<method>/seed<k>`` of a reproduction).
+        runs: run folders (``rtmr train --out``, or ``OUT/<env>/<method>/seed<k>`` of a reproduction;
+            ``OUT/<env>/<method>`` draws all its seeds, with a band over them).
         out: the PNG to write.
         labels: one legend label per run (default: each folder's name).
         metric: an evaluation metric: success_rate, collision_rate, timeout_rate, plans_per_episode, ...

@@ -142,6 +142,13 @@ def metrics_figure(methods: Sequence[str], panels: Sequence[Mapping], title: str
     return fig
 
 
+def _segments(steps: Sequence[float], values: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Split a curve where a step repeats: [(steps, values)] with strictly increasing steps in each."""
+    steps, values = np.asarray(steps, float), np.asarray(values, float)
+    cuts = np.flatnonzero(np.diff(steps) <= 0) + 1
+    return list(zip(np.split(steps, cuts), np.split(values, cuts)))
+
+
 def plot_learning_curves(
     curves: Mapping[str, Sequence[tuple[Sequence[float], Sequence[float]]]],
     path: str,
@@ -153,7 +160,9 @@ def plot_learning_curves(
 
     Args:
         curves: method (or any label) -> list over seeds of (env steps, value) sequences; seeds are
-            interpolated onto the union of their step grids within their common range.
+            interpolated onto the union of their step grids within their common range. A repeated step
+            starts a new segment (a stage's closing and the next one's opening evaluation): each
+            segment is interpolated on its own, and the line jumps at the shared step.
         path: the PNG to write.
         title: the figure's title.
         ylabel: what the values are.
@@ -163,16 +172,19 @@ def plot_learning_curves(
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     cmap = plt.get_cmap("tab10")
     for i, method in enumerate(method_order(list(curves))):
-        seeds = [(np.asarray(s, float), np.asarray(v, float)) for s, v in curves[method] if len(s)]
-        if not seeds:
+        seeds = [_segments(s, v) for s, v in curves[method] if len(s)]
+        grids, values = [], []
+        for segment in range(min((len(s) for s in seeds), default=0)):
+            parts = [s[segment] for s in seeds]
+            lo_end, hi_end = max(s[0] for s, _ in parts), min(s[-1] for s, _ in parts)
+            grid = np.unique(np.concatenate([s for s, _ in parts]))
+            grid = grid[(grid >= lo_end) & (grid <= hi_end)]
+            if grid.size:
+                grids.append(grid)
+                values.append(np.stack([np.interp(grid, s, v) for s, v in parts]))
+        if not grids:
             continue
-        lo_end = max(s[0] for s, _ in seeds)
-        hi_end = min(s[-1] for s, _ in seeds)
-        grid = np.unique(np.concatenate([s for s, _ in seeds]))
-        grid = grid[(grid >= lo_end) & (grid <= hi_end)]
-        if grid.size == 0:
-            continue
-        ys = np.stack([np.interp(grid, s, v) for s, v in seeds])
+        grid, ys = np.concatenate(grids), np.concatenate(values, axis=1)
         color = cmap(i % 10)
         ax.plot(grid, ys.mean(0), color=color, label=f"{method_label(method)} (n={len(seeds)})")
         if len(seeds) > 1:
@@ -193,14 +205,15 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
               metric: str = "success_rate", title: str | None = None, start: int = 0) -> Path:
     """Learning curves of run folders: each run's in-training evaluations of ``metric`` (``eval/<metric>``
     in ``metrics.jsonl``, e.g. ``success_rate``, ``plans_per_episode``), a band over its seeds, with
-    its curriculum's stage boundaries. A run still training shows what it has recorded so far.
+    its curriculum's stage boundaries. A run still training shows what it has recorded so far. A
+    reproduction's method folder (``OUT/<env>/<method>``) is one run of all its ``seed<k>`` folders.
     ``start`` leaves out the evaluations before that step (an untrained policy's tens to hundreds of
     plans an episode flatten a plans curve at step 0).
 
         rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode] [--start 1]
     """
     from rtmr.core.validation import ConfigError, check_int
-    from rtmr.train.records import read_records
+    from rtmr.train.records import RECORDS, eval_curve, read_records
 
     check_int("start", start, 0)
     missing = [str(r) for r in runs if not Path(r).is_dir()]
@@ -212,15 +225,14 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
     curves: dict[str, list[tuple[list[int], list[float]]]] = {}
     boundaries: set[int] = set()
     for run, label in zip(runs, labels):
-        records = read_records(Path(run))
+        # A reproduction's method folder (OUT/<env>/<method>) is one run of all its seed<k> folders.
+        folders = [Path(run)] if (Path(run) / RECORDS).exists() else sorted(f.parent for f in Path(run).glob(f"seed*/{RECORDS}"))
+        records = [r for folder in folders for r in read_records(folder)]
         boundaries |= {r["step"] for r in records if r.get("kind") == "stage" and r.get("event") == "start" and r["step"] > 0}
         for seed in sorted({r["seed"] for r in records if r.get("kind") == "eval"}):
-            by_step = {r["step"]: r[f"eval/{metric}"] for r in records
-                       if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r
-                       and r["step"] >= start}
-            steps = sorted(by_step)
+            steps, values = eval_curve(records, metric, seed, start)
             if steps:
-                curves.setdefault(label, []).append((steps, [by_step[s] for s in steps]))
+                curves.setdefault(label, []).append((steps, values))
     if not curves:
         raise ConfigError(f"runs={[str(r) for r in runs]!r} is not allowed: they hold no in-training evaluation of "
                           f"{metric!r}" + (f" from step {start} on" if start else "") + ' (metrics.jsonl, kind "eval")')

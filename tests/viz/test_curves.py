@@ -114,3 +114,49 @@ def test_mean_band_draws_the_mean_and_a_student_t_band_only_with_two_seeds():
     mean_band(ax, [1, 2], [[1.0], [2.0]], "blue", "one seed")
     assert len(ax.collections) == 1  # no band for one seed
     plt.close(fig)
+
+
+def test_a_stage_boundary_keeps_both_evaluations_and_the_curve_jumps_there(tmp_path, monkeypatch):
+    """At a stage's end and the next one's start the same policy is evaluated at two δ on one step:
+    both are kept (the closing first) and each stage is interpolated on its own, so the mean jumps
+    at the shared step instead of the later value hiding the earlier."""
+    import matplotlib.axes
+
+    from rtmr.viz import plots
+
+    run = tmp_path / "a"
+    run.mkdir()
+    lines = []
+    for seed, (closing, opening) in ((0, (0.9, 0.5)), (1, (0.7, 0.3))):
+        lines += [{"kind": "eval", "step": 0, "stage": 0, "seed": seed, "eval/success_rate": 0.1},
+                  {"kind": "eval", "step": 200, "stage": 1, "seed": seed, "eval/success_rate": opening},
+                  {"kind": "eval", "step": 200, "stage": 0, "seed": seed, "eval/success_rate": closing},
+                  {"kind": "eval", "step": 300 + 50 * seed, "stage": 1, "seed": seed, "eval/success_rate": 0.6}]
+    (run / "metrics.jsonl").write_text("\n".join(json.dumps(r) for r in lines) + "\n")
+    drawn = []
+    real_plot = matplotlib.axes.Axes.plot
+    monkeypatch.setattr(matplotlib.axes.Axes, "plot", lambda ax, x, y, **kw: drawn.append((list(x), list(y)))
+                        or real_plot(ax, x, y, **kw))
+    curves = {}
+    real = plots.plot_learning_curves
+    monkeypatch.setattr(plots, "plot_learning_curves", lambda c, *a, **kw: curves.update(c) or real(c, *a, **kw))
+    plot_runs([run], tmp_path / "c.png", labels=["A"])
+    assert curves["A"][0] == ([0, 200, 200, 300], [0.1, 0.9, 0.5, 0.6])  # stage order, though written the other way
+    (x, y), = drawn
+    # Stage 0 on [0, 200]; stage 1 on [200, 300], the common range of the seeds (seed 1 goes on to 350).
+    assert x == [0.0, 200.0, 200.0, 300.0]
+    assert y == pytest.approx([0.1, 0.8, 0.4, 0.6 * 0.5 + (0.3 + (0.6 - 0.3) * 100 / 150) * 0.5])
+
+
+def test_a_reproductions_method_folder_is_one_run_of_all_its_seeds(tmp_path, monkeypatch):
+    from rtmr.viz import plots
+
+    write_records(tmp_path / "full" / "seed0", [0], [[0.1, 0.5]])
+    write_records(tmp_path / "full" / "seed1", [1], [[0.3, 0.7]])
+    curves = {}
+    real = plots.plot_learning_curves
+    monkeypatch.setattr(plots, "plot_learning_curves", lambda c, *a, **kw: curves.update(c) or real(c, *a, **kw))
+    plot_runs([tmp_path / "full"], tmp_path / "c.png")
+    assert curves["full"] == [([0, 100], [0.1, 0.5]), ([0, 100], [0.3, 0.7])]
+    with pytest.raises(ConfigError, match="no in-training evaluation"):
+        plot_runs([tmp_path], tmp_path / "d.png")  # seed folders two levels down are not searched
