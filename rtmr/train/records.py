@@ -57,6 +57,38 @@ def eval_curve(records: list[dict[str, Any]], metric: str, seed: int, start: int
     return [step for _, step, _ in points], [value for _, _, value in points]
 
 
+def read_seed_records(run: Path) -> list[dict[str, Any]]:
+    """The records of a run folder, or of every ``seed<k>`` folder of a reproduction's method folder
+    (``OUT/<env>/<method>``), as one run of all its seeds."""
+    run = Path(run)
+    folders = [run] if (run / RECORDS).exists() else sorted(f.parent for f in run.glob(f"seed*/{RECORDS}"))
+    return [r for folder in folders for r in read_records(folder)]
+
+
+def plan_bit_collapses(records: list[dict[str, Any]], seed: int, below: float = 0.05
+                       ) -> list[tuple[int, int, Any, int | None]]:
+    """Where a seed's plan bit collapsed: runs of consecutive in-training evaluations (in order of
+    stage and step) that asked for fewer than ``below`` plans an episode.
+
+    Returns:
+        [(first step, last step, the first one's δ, the step of the next evaluation that asked again
+        or None if none did)], in order.
+    """
+    points = sorted((r.get("stage", 0), r["step"], r.get("delay"), r["eval/plans_per_episode"]) for r in records
+                    if r.get("kind") == "eval" and r.get("seed") == seed and "eval/plans_per_episode" in r)
+    spans: list[tuple[int, int, Any, int | None]] = []
+    first = None
+    for _, step, delay, plans in points + [(None, None, None, math.inf)]:
+        if plans < below and first is None:
+            first, last, first_delay = step, step, delay
+        elif plans < below:
+            last = step
+        elif first is not None:
+            spans.append((first, last, first_delay, step))
+            first = None
+    return spans
+
+
 class Records:
     """Appends records to the run folder's files."""
 

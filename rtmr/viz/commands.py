@@ -1,13 +1,15 @@
 """``rtmr render``: draw an episode of a policy in a gridworld to a GIF or a PNG; ``rtmr curves``:
-learning curves of run folders."""
+learning curves of run folders, and where their plan bits collapsed."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Annotated, Any
 
 import tyro
 
-from rtmr.core.validation import ConfigError, check_int
+from rtmr.core.validation import ConfigError, check_int, check_number
 
 
 def checkpoint_policy(path: str, env: Any) -> Any:
@@ -94,8 +96,10 @@ def curves(
     metric: str = "success_rate",
     title: str | None = None,
     start: int = 0,
+    collapse: float = 0.05,
 ) -> None:
-    """Learning curves of run folders, from their in-training evaluations (also of runs still training).
+    """Learning curves of run folders, from their in-training evaluations (also of runs still training),
+    and where each seed's plan bit collapsed (its evaluations asking for almost no plans).
 
     Args:
         runs: run folders (``rtmr train --out``, or ``OUT/<env>/<method>/seed<k>`` of a reproduction;
@@ -106,7 +110,31 @@ def curves(
         title: the figure's title.
         start: leave out the evaluations before this step (``--start 1``: all but the untrained
             policy's, whose tens to hundreds of plans an episode flatten a plans curve).
+        collapse: an evaluation asking for fewer plans an episode than this counts as the plan bit
+            collapsed; each seed's collapses are printed (0: none are).
     """
     from rtmr.viz.plots import plot_runs
 
+    check_number("collapse", collapse, 0)
     print(plot_runs(runs, out, labels or None, metric, title, start))
+    if collapse > 0:
+        for line in collapse_report(runs, labels or [Path(r).name for r in runs], collapse):
+            print(line)
+
+
+def collapse_report(runs: Sequence[str], labels: Sequence[str], below: float) -> list[str]:
+    """A heading, then one line per run and seed: where its plan bit collapsed (fewer than ``below``
+    plans an episode in consecutive in-training evaluations) and when it asked again, or ``none``."""
+    from rtmr.train.records import plan_bit_collapses, read_seed_records
+
+    lines = [f"In-training evaluations asking for under {below:g} plans an episode (a collapsed plan bit):"]
+    for run, label in zip(runs, labels):
+        records = read_seed_records(Path(run))
+        for seed in sorted({r["seed"] for r in records if r.get("kind") == "eval"}):
+            spans = plan_bit_collapses(records, seed, below)
+            text = "; ".join(
+                f"{first / 1e6:.1f}" + (f"-{last / 1e6:.1f}" if last != first else "") + f" M steps (δ = {delay}), "
+                + (f"asking again from {again / 1e6:.1f} M" if again is not None else "not asking again")
+                for first, last, delay, again in spans)
+            lines.append(f"  {label} seed {seed}: {text or 'none'}")
+    return lines

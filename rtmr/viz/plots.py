@@ -213,7 +213,7 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
         rtmr curves RUN [RUN ...] --out curves.png [--labels A B] [--metric plans_per_episode] [--start 1]
     """
     from rtmr.core.validation import ConfigError, check_int
-    from rtmr.train.records import RECORDS, eval_curve, read_records
+    from rtmr.train.records import eval_curve, read_seed_records
 
     check_int("start", start, 0)
     missing = [str(r) for r in runs if not Path(r).is_dir()]
@@ -225,9 +225,7 @@ def plot_runs(runs: Sequence[str | Path], out: str | Path, labels: Sequence[str]
     curves: dict[str, list[tuple[list[int], list[float]]]] = {}
     boundaries: set[int] = set()
     for run, label in zip(runs, labels):
-        # A reproduction's method folder (OUT/<env>/<method>) is one run of all its seed<k> folders.
-        folders = [Path(run)] if (Path(run) / RECORDS).exists() else sorted(f.parent for f in Path(run).glob(f"seed*/{RECORDS}"))
-        records = [r for folder in folders for r in read_records(folder)]
+        records = read_seed_records(Path(run))
         boundaries |= {r["step"] for r in records if r.get("kind") == "stage" and r.get("event") == "start" and r["step"] > 0}
         for seed in sorted({r["seed"] for r in records if r.get("kind") == "eval"}):
             steps, values = eval_curve(records, metric, seed, start)

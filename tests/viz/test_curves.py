@@ -160,3 +160,30 @@ def test_a_reproductions_method_folder_is_one_run_of_all_its_seeds(tmp_path, mon
     assert curves["full"] == [([0, 100], [0.1, 0.5]), ([0, 100], [0.3, 0.7])]
     with pytest.raises(ConfigError, match="no in-training evaluation"):
         plot_runs([tmp_path], tmp_path / "d.png")  # seed folders two levels down are not searched
+
+
+def test_plan_bit_collapses_are_found_in_stage_order_with_the_step_it_asked_again(tmp_path):
+    from rtmr.train.records import plan_bit_collapses
+    from rtmr.viz.commands import collapse_report
+
+    plans = [(0, 0, 2, 300.0), (100, 0, 2, 0.0), (200, 0, 2, 0.01), (200, 1, 10, 3.0), (300, 1, 10, 0.04),
+             (300, 2, 20, 0.0)]  # the second collapse crosses a stage boundary and never ends
+    records = [{"kind": "eval", "step": step * 11_000, "stage": stage, "delay": delay, "seed": 3,
+                "eval/plans_per_episode": value} for step, stage, delay, value in reversed(plans)]
+    records.append({"kind": "eval", "step": 1_100_000, "stage": 0, "delay": 2, "seed": 4, "eval/plans_per_episode": 2.0})
+    m = 11_000
+    assert plan_bit_collapses(records, 3) == [(100 * m, 200 * m, 2, 200 * m), (300 * m, 300 * m, 10, None)]
+    assert plan_bit_collapses(records, 3, below=0.005) == [(100 * m, 100 * m, 2, 200 * m), (300 * m, 300 * m, 20, None)]
+    assert plan_bit_collapses(records, 4) == []
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.jsonl").write_text("\n".join(json.dumps(r) for r in records) + "\n")
+    assert collapse_report([str(run)], ["full"], 0.05) == [
+        "In-training evaluations asking for under 0.05 plans an episode (a collapsed plan bit):",
+        "  full seed 3: 1.1-2.2 M steps (δ = 2), asking again from 2.2 M; 3.3 M steps (δ = 10), not asking again",
+        "  full seed 4: none"]
+    from rtmr.viz.commands import curves
+
+    with pytest.raises(ConfigError, match="collapse=-1 is not allowed"):
+        curves((str(run),), out=str(tmp_path / "c.png"), collapse=-1)
+    assert not (tmp_path / "c.png").exists()
