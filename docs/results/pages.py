@@ -165,6 +165,10 @@ PAGES = [
            f"--machine '{ZEN5}'"),
     _compare("docs/results/worlds/l1-full/against_full.md",
              f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --machine '{ZEN5}' --against full"),
+    # the rule's answer: seeds 0-2 (seeds 3-4, added after it, are reported beside it in against_full.md)
+    _compare("docs/results/worlds/l1-full/against_full_seeds0-2.md",
+             f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --machine '{ZEN5}' --seeds 0-2 "
+             "--against full"),
     _compare("docs/results/glide/methods_against_full.md", f"{GLIDE} --against full"),
     _compare("docs/results/glide/initial-plan_to_default.md",
              f"{GLIDE} --methods freeze --vs 'training={GLIDE_TRAINING[:-1]}, "
