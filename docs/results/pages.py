@@ -159,7 +159,7 @@ PAGES = [
     *(_compare(f"docs/results/worlds/l1-full/full_against_{m}{f'_seed{seed}' if seed else ''}_by_episode.md",
                f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods {m},full "
                f"--against {m} --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
-      for m, seeds in (("freeze", range(3)), ("fixed-clock-20", range(3)), ("avoid", range(2))) for seed in seeds),
+      for m, seeds in (("freeze", range(3)), ("fixed-clock-20", range(3)), ("avoid", range(3))) for seed in seeds),
     # ... and over its seeds on that machine: the study's table, each baseline against `full` paired by seed
     _table("docs/results/worlds/l1-full", f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper "
            f"--machine '{ZEN5}'"),
