@@ -63,6 +63,16 @@ LANE_WORLDS = {
 ZEN5 = "AMD EPYC (family 26 model 2, AVX-512), 2 cores"
 #: The evaluation files (per-episode outcomes, with each run's config.json) of L1's `full` and Freeze on the Zen 5.
 L1_EPISODES = "docs/results/worlds/l1-full/episodes"
+
+
+def _l1_pairs() -> list[tuple[str, int]]:
+    """(baseline, seed) of every L1 baseline whose evaluation file is kept beside `full`'s of that seed."""
+    root = ROOT / L1_EPISODES / "warehouse"
+    full = {p.name for p in (root / "full").glob("seed*")}
+    return [(m, int(p.name[len("seed"):])) for m in ("freeze", "fixed-clock-20", "avoid")
+            for p in sorted((root / m).glob("seed*"), key=lambda p: int(p.name[len("seed"):])) if p.name in full]
+
+
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
 GLIDE_TRAINING = '{"eval.deterministic": true, "eval.final_episodes": 2048}'
 GLIDE = f"--env Glide-v1 --options '{{}}' --preset quick --training '{GLIDE_TRAINING}'"
@@ -159,7 +169,7 @@ PAGES = [
     *(_compare(f"docs/results/worlds/l1-full/full_against_{m}{f'_seed{seed}' if seed else ''}_by_episode.md",
                f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --methods {m},full "
                f"--against {m} --seeds {seed} --by episode --machine '{ZEN5}'", sources=(L1_EPISODES,))
-      for m, seeds in (("freeze", range(3)), ("fixed-clock-20", range(3)), ("avoid", range(3))) for seed in seeds),
+      for m, seed in _l1_pairs()),
     # ... and over its seeds on that machine: the study's table, each baseline against `full` paired by seed
     _table("docs/results/worlds/l1-full", f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper "
            f"--machine '{ZEN5}'"),
