@@ -50,6 +50,7 @@ import pytest
         (("curves", "RUN", "--out", "OUT.png"), "hold no in-training evaluation of 'success_rate'"),
         (("curves", "NOPE", "--out", "OUT.png"), "no such run folder"),
         (("curves", "RUN", "RUN", "--labels", "a", "--out", "OUT.png"), "one label per run"),
+        (("curves", "RUN", "--collapse", "-0.5", "--out", "OUT.png"), "collapse=-0.5 is not allowed"),
     ],
 )
 def test_every_subcommand_reports_a_bad_value_by_name_with_exit_2_and_writes_nothing(tmp_path, args, named):
