@@ -175,7 +175,9 @@ PAGES = [
            f"--machine '{ZEN5}'"),
     _compare("docs/results/worlds/l1-full/against_full.md",
              f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --machine '{ZEN5}' --against full"),
-    # the rule's answer: seeds 0-2 (seeds 3-4, added after it, are reported beside it in against_full.md)
+    # the rule's answer: seeds 0-2 (seeds 3-4, added after it, are reported beside it in table.md and against_full.md)
+    _table("docs/results/worlds/l1-full/seeds0-2", f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper "
+           f"--machine '{ZEN5}' --seeds 0-2"),
     _compare("docs/results/worlds/l1-full/against_full_seeds0-2.md",
              f"--env Warehouse-v1 --options '{LANE_WORLDS['l1']}' --preset paper --machine '{ZEN5}' --seeds 0-2 "
              "--against full"),
