@@ -52,9 +52,15 @@ def eval_curve(records: list[dict[str, Any]], metric: str, seed: int, start: int
     A stage's closing evaluation and the next stage's opening one share a step (the same policy at the old
     and the new δ): both are kept, the closing one first, so the step repeats and a curve shows the jump.
     """
-    points = sorted((r.get("stage", 0), r["step"], r[f"eval/{metric}"]) for r in records
-                    if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r and r["step"] >= start)
-    return [step for _, step, _ in points], [value for _, _, value in points]
+    points = [(step, value) for _, step, _, value in _evaluations(records, metric, seed) if step >= start]
+    return [step for step, _ in points], [value for _, value in points]
+
+
+def _evaluations(records: list[dict[str, Any]], metric: str, seed: int) -> list[tuple[int, int, Any, float]]:
+    """A seed's in-training evaluations of ``eval/<metric>`` as (stage, step, δ, value), in order of stage and step."""
+    evaluations = [(r.get("stage", 0), r["step"], r.get("delay"), r[f"eval/{metric}"]) for r in records
+                   if r.get("kind") == "eval" and r.get("seed") == seed and f"eval/{metric}" in r]
+    return sorted(evaluations, key=lambda evaluation: evaluation[:2])
 
 
 def read_seed_records(run: Path) -> list[dict[str, Any]]:
@@ -74,8 +80,7 @@ def plan_bit_collapses(records: list[dict[str, Any]], seed: int, below: float = 
         [(first step, last step, the first one's δ, the step of the next evaluation that asked again
         or None if none did)], in order.
     """
-    points = sorted((r.get("stage", 0), r["step"], r.get("delay"), r["eval/plans_per_episode"]) for r in records
-                    if r.get("kind") == "eval" and r.get("seed") == seed and "eval/plans_per_episode" in r)
+    points = _evaluations(records, "plans_per_episode", seed)
     spans: list[tuple[int, int, Any, int | None]] = []
     first = None
     for _, step, delay, plans in points + [(None, None, None, math.inf)]:
