@@ -63,11 +63,23 @@ def _evaluations(records: list[dict[str, Any]], metric: str, seed: int) -> list[
     return sorted(evaluations, key=lambda evaluation: evaluation[:2])
 
 
+def seed_folders(method_folder: Path) -> list[Path]:
+    """The ``seed<k>`` folders of a reproduction's method folder (``OUT/<env>/<method>``), by k.
+
+    Only names ``seed`` and digits count: a folder that a resumed reproduction set aside
+    (``seed0.incomplete-<time>``, an interrupted run with no checkpoint) holds records of the same
+    seed and is not one of its runs.
+    """
+    found = [(int(f.name[len("seed"):]), f) for f in Path(method_folder).glob("seed*")
+             if f.is_dir() and f.name[len("seed"):].isdigit()]
+    return [f for _, f in sorted(found)]
+
+
 def read_seed_records(run: Path) -> list[dict[str, Any]]:
     """The records of a run folder, or of every ``seed<k>`` folder of a reproduction's method folder
-    (``OUT/<env>/<method>``), as one run of all its seeds."""
+    (``OUT/<env>/<method>``, ``seed_folders``), as one run of all its seeds."""
     run = Path(run)
-    folders = [run] if (run / RECORDS).exists() else sorted(f.parent for f in run.glob(f"seed*/{RECORDS}"))
+    folders = [run] if (run / RECORDS).exists() else [f for f in seed_folders(run) if (f / RECORDS).exists()]
     return [r for folder in folders for r in read_records(folder)]
 
 

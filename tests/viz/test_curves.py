@@ -156,8 +156,12 @@ def test_a_reproductions_method_folder_is_one_run_of_all_its_seeds(tmp_path, mon
     curves = {}
     real = plots.plot_learning_curves
     monkeypatch.setattr(plots, "plot_learning_curves", lambda c, *a, **kw: curves.update(c) or real(c, *a, **kw))
+    # a run a resumed reproduction set aside (interrupted before its first checkpoint): the same
+    # seed's records, not one of the method's runs; seed10 sorts after seed1
+    write_records(tmp_path / "full" / "seed0.incomplete-1798168136", [0], [[0.9, 0.9]])
+    write_records(tmp_path / "full" / "seed10", [10], [[0.2, 0.6]])
     plot_runs([tmp_path / "full"], tmp_path / "c.png")
-    assert curves["full"] == [([0, 100], [0.1, 0.5]), ([0, 100], [0.3, 0.7])]
+    assert curves["full"] == [([0, 100], [0.1, 0.5]), ([0, 100], [0.3, 0.7]), ([0, 100], [0.2, 0.6])]
     with pytest.raises(ConfigError, match="no in-training evaluation"):
         plot_runs([tmp_path], tmp_path / "d.png")  # seed folders two levels down are not searched
 
