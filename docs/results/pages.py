@@ -67,10 +67,12 @@ L1_EPISODES = "docs/results/worlds/l1-full/episodes"
 
 def _l1_pairs() -> list[tuple[str, int]]:
     """(baseline, seed) of every L1 baseline whose evaluation file is kept beside `full`'s of that seed."""
+    from rtmr.train.records import seed_folders
+
     root = ROOT / L1_EPISODES / "warehouse"
-    full = {p.name for p in (root / "full").glob("seed*")}
+    full = {p.name for p in seed_folders(root / "full")}
     return [(m, int(p.name[len("seed"):])) for m in ("freeze", "fixed-clock-20", "avoid")
-            for p in sorted((root / m).glob("seed*"), key=lambda p: int(p.name[len("seed"):])) if p.name in full]
+            for p in seed_folders(root / m) if p.name in full]
 
 
 #: The Glide comparison's runs: quick's training with Table 3's evaluation (docs/results/glide/README.md).
